@@ -11,6 +11,7 @@ import drjit as dr  # noqa: E402,F401  (re-exported)
 from drjit.llvm.ad import (  # noqa: E402,F401
     Array2f,
     Array3f,
+    ArrayXf,
     Bool,
     Float,
     Float64,

@@ -41,7 +41,7 @@ import math
 import numpy as np
 
 from . import envmap as _envmap
-from ._dr import Array3f, Float, Float64, UInt32, dr
+from ._dr import Array3f, ArrayXf, Float, Float64, UInt32, dr
 
 #: Number of SH bands of the seed pipeline (l = 0, 1, 2).
 SH_ORDER = 3
@@ -150,24 +150,114 @@ def sh_integrate(products) -> np.ndarray:
     return out
 
 
+def sh_factors(order: int = SH_ORDER) -> list:
+    r"""The azimuthal factor of each basis function: ``(m, kind)`` with kind ``1``, ``cos`` or ``sin``.
+
+    Every real SH function of the basis separates in spherical coordinates about world +Z,
+    :math:`y_{lm}(\theta, \phi') = a_{lm}(\theta)\,b_m(\phi')` with :math:`b_0 = 1`,
+    :math:`b_m = \cos m\phi'` (m > 0) and :math:`b_{-m} = \sin m\phi'`, where
+    :math:`\phi' = \operatorname{atan2}(y, x)` is the world azimuth. Pinned by a test.
+    """
+    return [(abs(m), "1" if m == 0 else ("cos" if m > 0 else "sin")) for _, m in sh_index(order)]
+
+
+_SH_TABLES: dict = {}
+
+
+def _sh_tables(width: int, height: int, rotation_deg: float, order: int):
+    """Row and column factors of :func:`sh_project` (float64 maths, float32 storage), the last four kept."""
+    key = (int(width), int(height), float(rotation_deg), int(order))
+    if key not in _SH_TABLES:
+        if len(_SH_TABLES) >= 4:
+            _SH_TABLES.pop(next(iter(_SH_TABLES)))
+        W, H = key[:2]
+        th = np.arange(H) * math.pi / (H - 1)
+        edges = np.clip((np.arange(H + 1) - 0.5) * math.pi / (H - 1), 0.0, math.pi)
+        band = (np.cos(edges[:-1]) - np.cos(edges[1:])) * (2.0 * math.pi / W)
+        facs = sh_factors(order)
+        rows = np.zeros((H, len(facs)))
+        for k, (m, kind) in enumerate(facs):  # a_k(theta) = y_k at an azimuth where b_k = 1
+            ph = math.pi / (2 * m) if kind == "sin" else 0.0
+            d = (np.sin(th) * math.cos(ph), np.sin(th) * math.sin(ph), np.cos(th))
+            rows[:, k] = sh_basis(d, order)[k] * band
+        # world azimuth of column j: the map-frame direction (sin phi, cos phi, 0), phi = 2 pi u, rotated
+        phi = 2.0 * math.pi * (np.arange(W) + 0.5) / W
+        c, s = math.cos(math.radians(rotation_deg)), math.sin(math.radians(rotation_deg))
+        az = np.arctan2(s * np.sin(phi) + c * np.cos(phi), c * np.sin(phi) - s * np.cos(phi))
+        cols = [Float(f(m * az).astype(np.float32)) for m in range(1, order) for f in (np.cos, np.sin)]
+        _SH_TABLES[key] = (Float(rows.astype(np.float32).ravel()), cols)
+    return _SH_TABLES[key]
+
+
+#: Rows per lane of :func:`sh_project` (enough lanes for the thread pool at 1024 x 512 and up).
+SH_ROWS_PER_LANE = 8
+
+
 def sh_project(env: _envmap.Equirect, order: int = SH_ORDER) -> np.ndarray:
     r"""SH coefficients :math:`L_{lm}` of the map, ``(order**2, 3)``: transform and integrate fused.
 
-    One pass over the map: each texel's products :math:`L\,y_{lm}\,\Delta\omega` are widened to
-    float64 and scatter-added into the ``order**2 x 3`` coefficients with per-thread accumulators
-    (``ReduceMode.Expand``), so the products are never stored. The same sum as
-    ``sh_integrate(sh_transform(env))`` (to float64 rounding), which stays as its reference.
+    The same quadrature as ``sh_integrate(sh_transform(env))`` (its reference), over the texel
+    nodes :math:`(\theta_i, \phi_j)` with weights :math:`\Delta\omega_i` of
+    :func:`realtime_model.envmap.texel_directions_and_weights`. Because each basis function
+    separates (:func:`sh_factors`), the double sum factors:
+
+    .. math::
+
+        L_{lm} \approx \sum_i \sum_j L_{ij}\,y_{lm}(\theta_i, \phi_j)\,\Delta\omega_i
+               = \sum_i \underbrace{a_{lm}(\theta_i)\,\Delta\omega_i}_{\text{row table}}\;
+                 \sum_j L_{ij}\,b_m(\phi_j).
+
+    One pass over the map: each lane takes a tile of ``P`` (up to 8) adjacent texels of a row,
+    read as one packet, for :data:`SH_ROWS_PER_LANE` rows. Per row it forms the ``2*order - 1``
+    azimuthal sums :math:`\sum_j L_{ij} b_m(\phi_j)` of its tile (per channel) and adds them,
+    times the row factors, into ``3 * order**2`` float32 accumulators; the lanes' sums are then
+    widened to float64 and scatter-added (with per-thread accumulators on the CPU). Each
+    float32 partial sum holds at most ``8 P`` texels, so the result is the float64 sum to about
+    1e-7 relative.
     """
-    d, w = _envmap.texel_directions_and_weights(env.width, env.height, env.rotation_deg)
-    L = Array3f(*env.channels) * w
-    ys = sh_basis(d, order)
-    acc = dr.zeros(Float64, 3 * len(ys))
-    for k, y in enumerate(ys):
-        for c in range(3):
-            dr.scatter_reduce(dr.ReduceOp.Add, acc, Float64(L[c] * y), UInt32(3 * k + c),
-                              mode=dr.ReduceMode.Expand)
-    dr.eval(acc)
-    return np.asarray(acc, np.float64).reshape(len(ys), 3)
+    W, H = env.width, env.height
+    rows, cols = _sh_tables(W, H, env.rotation_deg, order)
+    facs = sh_factors(order)
+    n = len(facs)
+    P = next(p for p in (8, 4, 2, 1) if W % p == 0)
+    nt, K = W // P, SH_ROWS_PER_LANE
+    lane = dr.arange(UInt32, nt * ((H + K - 1) // K))
+    tile = lane % nt
+    if P > 1:
+        B = [dr.gather(ArrayXf, col, tile, shape=(P, nt)) for col in cols]
+    else:
+        B = [[dr.gather(Float, col, tile)] for col in cols]
+    row = (lane // nt) * K
+    end = dr.minimum(row + K, H)
+    which = [0 if kind == "1" else 2 * m - 1 + (kind == "sin") for m, kind in facs]
+
+    def body(row, end, *acc):
+        acc = list(acc)
+        a = [dr.gather(Float, rows, n * row + k) for k in range(n)]
+        for c, ch in enumerate(env.channels):
+            if P > 1:
+                Lp = dr.gather(ArrayXf, ch, row * nt + tile, shape=(P, nt * H))
+            else:
+                Lp = [dr.gather(Float, ch, row * nt + tile)]
+            sums = [Lp[0]]
+            for p in range(1, P):
+                sums[0] = sums[0] + Lp[p]
+            for b in B:
+                r = Lp[0] * b[0]
+                for p in range(1, P):
+                    r = dr.fma(Lp[p], b[p], r)
+                sums.append(r)
+            for k in range(n):
+                acc[3 * k + c] = dr.fma(a[k], sums[which[k]], acc[3 * k + c])
+        return (row + 1, end, *acc)
+
+    out = dr.while_loop((row, end, *[Float(0.0) for _ in range(3 * n)]),
+                        lambda row, end, *acc: row < end, body)
+    coeffs = dr.zeros(Float64, 3 * n)
+    for k, v in enumerate(out[2:]):
+        dr.scatter_reduce(dr.ReduceOp.Add, coeffs, Float64(v), UInt32(k))
+    dr.eval(coeffs)
+    return np.asarray(coeffs, np.float64).reshape(n, 3)
 
 
 def order_of(coeffs) -> int:

@@ -109,10 +109,33 @@ def test_irradiance_matches_brute_force_cosine_integral():
 
 
 def test_fused_projection_equals_transform_then_integrate(equirect):
-    """sh_project's one pass (float64 scatter-add per thread) is the two-stage sum to rounding."""
+    """sh_project's separable one pass is the two-stage float64 sum, to its float32 partial sums."""
     for name, rot in (("courtyard", 0.0), ("interior", 33.0)):
         env = equirect(name, rot)
         for order in (3, 5):
             a = sh.sh_project(env, order)
             b = sh.sh_integrate(sh.sh_transform(env, order))
-            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-6 * np.abs(b).max())
+
+
+@pytest.mark.parametrize("shape", [(32, 64), (30, 60), (25, 50), (13, 45), (4, 8)])
+def test_fused_projection_any_map_size(shape):
+    """Packets of 8, 4, 2 and 1 texels, and a last row block shorter than the others."""
+    rng = np.random.default_rng(sum(shape))
+    env = envmap.Equirect.from_array(rng.lognormal(0, 1, shape + (3,)).astype(np.float32), 71.0)
+    a = sh.sh_project(env, 5)
+    b = sh.sh_integrate(sh.sh_transform(env, 5))
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-6 * np.abs(b).max())
+
+
+def test_basis_separates_into_polar_and_azimuthal_factors():
+    """y_lm(theta, phi') = a_lm(theta) b_m(phi'), b = 1, cos m phi' or sin m phi' (sh_factors)."""
+    rng = np.random.default_rng(3)
+    th, ph = np.arccos(rng.uniform(-1, 1, 500)), rng.uniform(-math.pi, math.pi, 500)
+    d = (np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th))
+    Y = sh.sh_basis(d, 5)
+    for k, (m, kind) in enumerate(sh.sh_factors(5)):
+        b = {"1": np.ones_like(ph), "cos": np.cos(m * ph), "sin": np.sin(m * ph)}[kind]
+        at = math.pi / (2 * m) if kind == "sin" else 0.0
+        a = sh.sh_basis((np.sin(th) * math.cos(at), np.sin(th) * math.sin(at), np.cos(th)), 5)[k]
+        np.testing.assert_allclose(Y[k], a * b, atol=1e-12)
