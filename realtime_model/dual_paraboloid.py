@@ -21,8 +21,10 @@ Level 0 is built by averaging ``supersample**2`` lookups of
 2x2 children weighted by their exact solid angles
 (:func:`texel_solid_angles`), so every level holds the mean radiance over its
 texels' solid angles and :math:`\sum_t \Omega_t L_t` is the same on every level.
-The whole chain is built in drjit (one lane per texel sub-sample, block sums,
-then gathers of the 2x2 children), without a round trip through numpy.
+The whole chain is built in drjit without a round trip through numpy: one
+kernel per level, both hemispheres together (level 0: one lane per texel with
+its sub-sample lookups unrolled; coarser levels: gathers of the 2x2 children),
+each writing its level straight into the packed layout.
 
 References
 ----------
@@ -135,75 +137,133 @@ def build(env: _envmap.Equirect, resolution: int = DP_RESOLUTION, levels: int | 
     levels = max_levels if levels is None else int(levels)
     if not 1 <= levels <= max_levels:
         raise ValueError(f"mip levels must be in 1..{max_levels} for resolution {resolution}, got {levels}")
+    level0, chans = build_level0(env, resolution, supersample, border, levels)
+    return build_mips(level0, chans, resolution, levels, mip_filter)
+
+
+def build_level0(env: _envmap.Equirect, resolution: int = DP_RESOLUTION, supersample: int = DP_SUPERSAMPLE,
+                 border: bool = True, levels: int | None = None) -> tuple:
+    r"""Level 0 of both paraboloids: ``(level, chans)``, evaluated.
+
+    ``level``: three Float arrays of ``2 R^2`` (upper, then lower hemisphere, row-major);
+    ``chans``: the packed arrays of a ``levels``-level chain (:class:`DualParaboloid`) with level 0
+    already stored, for :func:`build_mips`. One kernel: a lane per texel with its
+    ``supersample**2`` lookups unrolled,
+
+    .. math:: L_t = \frac{\sum_k J(s_k, t_k)\,L(d(s_k, t_k))}{\sum_k J(s_k, t_k)}, \qquad
+              J = \frac{4}{(1 + s^2 + t^2)^2},
+
+    at the sub-sample centres :math:`(s_k, t_k)` of the texel (see :func:`build` for ``border``).
+    """
     R, sub = int(resolution), int(supersample)
-    # level 0: one lane per (texel, sub-sample), texel-major, so that a block sum averages a texel
-    idx = dr.arange(UInt32, R * R * sub * sub)
-    texel = idx // (sub * sub)
-    k = idx - texel * (sub * sub)
-    i, j = texel // R, texel % R
-    ki, kj = k // sub, k % sub
-    s = (Float(j * sub + kj) + 0.5) * (2.0 / (R * sub)) - 1.0
-    t = (Float(i * sub + ki) + 0.5) * (2.0 / (R * sub)) - 1.0
-    if not border:
-        r = dr.sqrt(s * s + t * t)
-        kk = dr.select(r > 1.0, 1.0 / dr.maximum(r, 1e-12), 1.0)
-        s, t = s * kk, t * kk
-    r2 = s * s + t * t
-    w = 4.0 / ((1.0 + r2) * (1.0 + r2))
-    inv = 1.0 / (1.0 + r2)
-    wsum = dr.block_sum(w, sub * sub)
-    hemis = []
-    for upper in (True, False):
-        z = (1.0 - r2) * inv
-        d = Array3f(2.0 * s * inv, 2.0 * t * inv, z if upper else -z)
-        L = _envmap.radiance(env, d)
-        lv0 = Array3f(*[dr.block_sum(L[c] * w, sub * sub) / wsum for c in range(3)])
-        chain = [lv0]
-        for lvl in range(1, levels):
-            res = R >> lvl
-            p = dr.arange(UInt32, res * res)
-            pi, pj = p // res, p % res
-            wc = _mip_weights(2 * res, mip_filter)
-            num = [0.0, 0.0, 0.0]
-            den = 0.0
-            for a in (0, 1):
-                for b in (0, 1):
-                    ci = (2 * pi + a) * (2 * res) + (2 * pj + b)
-                    wk = dr.gather(Float, wc, ci)
-                    child = chain[-1]
-                    for c in range(3):
-                        num[c] = num[c] + dr.gather(Float, child[c], ci) * wk
-                    den = den + wk
-            level = Array3f(*[n / den for n in num])
-            dr.eval(level)
-            chain.append(level)
-        hemis.append(chain)
+    n0 = R * R
+    tex = dr.arange(UInt32, 2 * n0)
+    lower = tex >= n0
+    loc = dr.select(lower, tex - n0, tex)
+    i, j = loc // R, loc % R
+    num = [Float(0.0), Float(0.0), Float(0.0)]
+    den = Float(0.0)
+    for ki in range(sub):
+        for kj in range(sub):
+            s = (Float(j * sub + kj) + 0.5) * (2.0 / (R * sub)) - 1.0
+            t = (Float(i * sub + ki) + 0.5) * (2.0 / (R * sub)) - 1.0
+            if not border:
+                r = dr.sqrt(s * s + t * t)
+                kk = dr.select(r > 1.0, 1.0 / dr.maximum(r, 1e-12), 1.0)
+                s, t = s * kk, t * kk
+            r2 = s * s + t * t
+            inv = 1.0 / (1.0 + r2)
+            z = (1.0 - r2) * inv
+            w = 4.0 * inv * inv
+            L = _envmap.radiance(env, Array3f(2.0 * s * inv, 2.0 * t * inv, dr.select(lower, -z, z)))
+            num = [dr.fma(L[c], w, num[c]) for c in range(3)]
+            den = den + w
+    level = [num[c] / den for c in range(3)]
+    levels = int(np.log2(R)) + 1 if levels is None else int(levels)
+    hemi = sum((R >> k) ** 2 for k in range(levels))
+    chans = [dr.empty(Float, 2 * hemi) for _ in range(3)]  # every texel is written by the chain's kernels
+    dst = _pack_index(R, levels, 0)
+    for c in range(3):
+        dr.scatter(chans[c], level[c], dst)
+    dr.eval(level, chans)
+    return level, chans
+
+
+def build_mips(level0, chans, resolution: int, levels: int | None = None,
+               mip_filter: str = "solid_angle") -> DualParaboloid:
+    """The mip chain above ``level0``, stored into ``chans`` (both as from :func:`build_level0`).
+
+    One kernel per level, both hemispheres together: each parent is the weighted mean of its
+    2 x 2 children (see :func:`build`), written straight into the packed layout.
+    """
+    R = int(resolution)
+    levels = int(np.log2(R)) + 1 if levels is None else int(levels)
     sizes = [(R >> lvl) ** 2 for lvl in range(levels)]
     offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.uint32)
     hemi = int(sum(sizes))
-    chans = []
-    for c in range(3):
-        out = dr.zeros(Float, 2 * hemi)
-        for h, chain in enumerate(hemis):
-            for lvl, level in enumerate(chain):
-                dr.scatter(out, level[c], dr.arange(UInt32, sizes[lvl]) + int(h * hemi + offsets[lvl]))
-        chans.append(out)
-    dr.eval(*chans)
+    if len(chans[0]) != 2 * hemi:
+        raise ValueError(f"packed arrays of {len(chans[0])} texels do not hold {levels} levels of {R}^2 x 2")
+    chans = list(chans)
+    level = list(level0)
+    for lvl in range(1, levels):
+        # parent = sum over its 4 children of (normalised weight x child), both hemispheres
+        child, weight = _mip_tables(R >> lvl, mip_filter)
+        n = 2 * (R >> lvl) ** 2
+        q = dr.arange(UInt32, n)
+        num = [0.0, 0.0, 0.0]
+        for k in range(4):
+            ci = dr.gather(UInt32, child, q + k * n)
+            wk = dr.gather(Float, weight, q + k * n)
+            num = [dr.fma(dr.gather(Float, level[c], ci), wk, num[c]) for c in range(3)]
+        level = num
+        dst = _pack_index(R, levels, lvl)
+        for c in range(3):  # into the packed layout, in the kernel that computes the level
+            dr.scatter(chans[c], level[c], dst)
+        dr.eval(level, chans)
     return DualParaboloid(tuple(chans), R, levels, UInt32(offsets), hemi)
 
 
-_MIP_WEIGHTS: dict = {}
+_MIP_TABLES: dict = {}
 
 
-def _mip_weights(res: int, mip_filter: str):
-    """Flat Float weights of the children of a res x res level: exact solid angles, or ones (box)."""
-    key = (res, mip_filter)
-    if key not in _MIP_WEIGHTS:
-        w = texel_solid_angles(res) if mip_filter == "solid_angle" else np.ones((res, res))
-        if len(_MIP_WEIGHTS) > 64:
-            _MIP_WEIGHTS.clear()
-        _MIP_WEIGHTS[key] = Float(np.ascontiguousarray(w, np.float32).ravel())
-    return _MIP_WEIGHTS[key]
+def _mip_tables(res: int, mip_filter: str):
+    """Children and normalised weights of every parent of a res x res level, both hemispheres.
+
+    Two flat arrays, child-major (``k * n + parent``, n = 2 res^2): the index of child k in the
+    level below (hemisphere-major, row-major) and its weight -- its exact solid angle
+    (:func:`texel_solid_angles`) or 1 (``box``) -- divided by the sum over the four children.
+    """
+    key = ("mip", res, mip_filter)
+    if key not in _MIP_TABLES:
+        if len(_MIP_TABLES) > 64:
+            _MIP_TABLES.clear()
+        c = 2 * res
+        w = texel_solid_angles(c) if mip_filter == "solid_angle" else np.ones((c, c))
+        pi, pj = np.meshgrid(np.arange(res), np.arange(res), indexing="ij")
+        idx, wk = [], []
+        for a in (0, 1):
+            for b in (0, 1):
+                ci = ((2 * pi + a) * c + 2 * pj + b).ravel()
+                idx.append(np.concatenate([ci, ci + c * c]))
+                wk.append(np.tile(w[2 * pi + a, 2 * pj + b].ravel(), 2))
+        wk = np.array(wk)
+        wk /= wk.sum(axis=0, keepdims=True)
+        _MIP_TABLES[key] = (UInt32(np.concatenate(idx).astype(np.uint32)),
+                            Float(np.ascontiguousarray(wk, np.float32).ravel()))
+    return _MIP_TABLES[key]
+
+
+def _pack_index(R: int, levels: int, lvl: int):
+    """Where each texel of level ``lvl`` (both hemispheres, as computed) goes in the packed layout."""
+    key = ("pack", R, levels, lvl)
+    if key not in _MIP_TABLES:
+        if len(_MIP_TABLES) > 64:
+            _MIP_TABLES.clear()
+        sizes = [(R >> k) ** 2 for k in range(levels)]
+        hemi, off, n = sum(sizes), sum(sizes[:lvl]), sizes[lvl]
+        q = np.arange(2 * n)
+        _MIP_TABLES[key] = UInt32(np.where(q >= n, q - n + hemi, q).astype(np.uint32) + off)
+    return _MIP_TABLES[key]
 
 
 def direction_to_st(d):

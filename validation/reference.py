@@ -171,3 +171,53 @@ def sh_float64(rgb: np.ndarray, order: int = 3) -> np.ndarray:
          0.315392 * (3 * z * z - 1), 1.092548 * x * z, 0.546274 * (x * x - y * y)]
     w = np.repeat(band[:, None], W, axis=1)
     return np.array([[np.sum(rgb[..., c].astype(np.float64) * Yk * w) for c in range(3)] for Yk in Y[:order * order]])
+
+
+def bilinear_equirect_float64(rgb: np.ndarray, d: np.ndarray, rotation_deg: float = 0.0) -> np.ndarray:
+    """The shared bilinear lookup (:func:`realtime_model.envmap.radiance`) in float64 numpy; ``d`` (..., 3) unit."""
+    H, W = rgb.shape[:2]
+    if rotation_deg:
+        c, s = math.cos(math.radians(rotation_deg)), math.sin(math.radians(rotation_deg))
+        d = np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1], d[..., 2]], -1)
+    u = (np.arctan2(d[..., 0], d[..., 1]) / (2 * math.pi)) % 1.0
+    v = np.arccos(np.clip(d[..., 2], -1, 1)) / math.pi
+    x, y = u * W - 0.5, v * (H - 1)
+    x0 = np.floor(x).astype(np.int64)
+    y0 = np.minimum(np.floor(y).astype(np.int64), H - 2)
+    fx, fy = (x - x0)[..., None], (y - y0)[..., None]
+    x0 %= W
+    x1 = (x0 + 1) % W
+    a = rgb[y0, x0] * (1 - fx) + rgb[y0, x1] * fx
+    b = rgb[y0 + 1, x0] * (1 - fx) + rgb[y0 + 1, x1] * fx
+    return a * (1 - fy) + b * fy
+
+
+def dual_paraboloid_float64(rgb: np.ndarray, resolution: int, supersample: int, rotation_deg: float = 0.0,
+                            mip_filter: str = "solid_angle") -> list:
+    """Float64 numpy dual-paraboloid chain (the reference of :func:`realtime_model.dual_paraboloid.build`).
+
+    Level 0: ``supersample**2`` bilinear lookups per texel weighted by the Jacobian
+    :math:`4/(1+s^2+t^2)^2`, over the whole square (the beyond-horizon border included);
+    every coarser level: the 2 x 2 children weighted by their exact solid angles (or equally,
+    ``box``). Returns one ``(2, R_k, R_k, 3)`` array per level (upper, lower).
+    """
+    from realtime_model import dual_paraboloid as _dp
+    R, sub = int(resolution), int(supersample)
+    rgb = np.asarray(rgb, np.float64)
+    s, t = _dp.texel_centers(R, sub)
+    w = 4.0 / (1.0 + s * s + t * t) ** 2
+    lv = []
+    for upper in (True, False):
+        L = bilinear_equirect_float64(rgb, _dp.st_to_direction(s, t, upper), rotation_deg)
+        lv.append((L * w[..., None]).reshape(R, sub, R, sub, 3).sum(axis=(1, 3))
+                  / w.reshape(R, sub, R, sub).sum(axis=(1, 3))[..., None])
+    level = np.stack(lv)
+    levels = [level]
+    while level.shape[1] > 1:
+        r = level.shape[1] // 2
+        wc = _dp.texel_solid_angles(2 * r) if mip_filter == "solid_angle" else np.ones((2 * r, 2 * r))
+        wc = wc[None, ..., None]
+        level = ((level * wc).reshape(2, r, 2, r, 2, 3).sum(axis=(2, 4))
+                 / wc.reshape(1, r, 2, r, 2, 1).sum(axis=(2, 4)))
+        levels.append(level)
+    return levels

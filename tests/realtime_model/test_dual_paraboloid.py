@@ -84,6 +84,22 @@ def test_mips_preserve_solid_angle_weighted_mean():
     assert np.allclose(totals, totals[0], rtol=1e-5)
 
 
+@pytest.mark.parametrize("sub,mip_filter,rotation", [(3, "solid_angle", 20.0), (1, "box", 0.0), (4, "solid_angle", -75.0)])
+def test_chain_matches_the_float64_reference(sub, mip_filter, rotation):
+    """The drjit build (both hemispheres per kernel) against the float64 numpy chain, level by level."""
+    from validation.reference import dual_paraboloid_float64
+    rng = np.random.default_rng(sub)
+    rgb = rng.lognormal(0.0, 1.5, (32, 64, 3)).astype(np.float32)
+    m = dp.build(envmap.Equirect.from_array(rgb, rotation), 32, None, sub, True, mip_filter)
+    ref = dual_paraboloid_float64(rgb, 32, sub, rotation, mip_filter)
+    assert len(ref) == m.levels == 6
+    for got, want in zip(m.level_arrays, ref):
+        # float32 directions move a lookup by ~1e-5 texel near the poles (acos), times this map's
+        # texel-to-texel contrast of up to ~30: a few texels differ by 1e-4, the median by ~1e-6
+        np.testing.assert_allclose(got, want, rtol=5e-4, atol=1e-6 * np.abs(want).max())
+        assert np.median(np.abs(got / want - 1)) < 1e-5
+
+
 def test_lookup_at_integer_lod_reads_that_level():
     env, _ = _smooth_env()
     m = dp.build(env, 32)
