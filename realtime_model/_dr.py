@@ -1,20 +1,55 @@
-"""The drjit array types used throughout :mod:`realtime_model` (LLVM backend, AD-capable).
+"""The drjit array types used throughout :mod:`realtime_model` (AD-capable), on one backend.
 
-These are the same types as Mitsuba's ``llvm_ad_rgb`` variant, so the formulas
-of :mod:`realtime_model.microfacet` run unchanged inside the GT BSDF plugin.
+``DECORVAL_BACKEND`` (read once, at the first import) picks it:
+
+- ``llvm`` (default): the CPU. These are the same types as Mitsuba's
+  ``llvm_ad_rgb`` variant, so the formulas of :mod:`realtime_model.microfacet`
+  run unchanged inside the GT BSDF plugin.
+- ``cuda``: an NVIDIA GPU (``drjit.cuda.ad``), for ``decorval bench --backend
+  cuda``; the GT side stays on the CPU variant and is not used there.
 """
-from ._backend import ensure_llvm
+import os
 
-ensure_llvm()  # must precede the first drjit import
+from ._backend import BackendError, ensure_llvm
+
+BACKENDS = ("llvm", "cuda")
+BACKEND = os.environ.get("DECORVAL_BACKEND", "llvm").strip().lower() or "llvm"
+if BACKEND not in BACKENDS:
+    raise BackendError(f"DECORVAL_BACKEND={BACKEND!r}: allowed are {', '.join(BACKENDS)}")
+if BACKEND == "llvm":
+    ensure_llvm()  # must precede the first drjit import
+else:
+    try:
+        ensure_llvm()  # keeps drjit off a libLLVM that aborts, should anything run on the CPU
+    except BackendError:
+        pass
 
 import drjit as dr  # noqa: E402,F401  (re-exported)
-from drjit.llvm.ad import (  # noqa: E402,F401
-    Array2f,
-    Array3f,
-    ArrayXf,
-    Bool,
-    Float,
-    Float64,
-    TensorXf,
-    UInt32,
-)
+
+if BACKEND == "cuda":
+    from drjit.cuda.ad import (  # noqa: E402,F401
+        Array2f,
+        Array3f,
+        ArrayXf,
+        Bool,
+        Float,
+        Float64,
+        TensorXf,
+        UInt32,
+    )
+else:
+    from drjit.llvm.ad import (  # noqa: E402,F401
+        Array2f,
+        Array3f,
+        ArrayXf,
+        Bool,
+        Float,
+        Float64,
+        TensorXf,
+        UInt32,
+    )
+
+
+def backend_available(name: str) -> bool:
+    """Whether drjit can run kernels on backend ``name`` (``llvm`` or ``cuda``) in this process."""
+    return bool(dr.has_backend(dr.JitBackend.CUDA if name == "cuda" else dr.JitBackend.LLVM))

@@ -5,11 +5,13 @@ Per env map size, with the seed's stage names:
 - ``SH transform`` (the per-texel products :math:`L\,y_{lm}\,\Delta\omega`, evaluated),
   ``SH integrate`` (their float64 reductions), ``SH transform + integrate, fused`` (the one pass
   the pipeline runs, :func:`realtime_model.sh_irradiance.sh_project`; the seed's column is the sum
-  of its two), ``SH convolve`` (:math:`\hat A_l` and RH01's
-  4x4 matrices), ``dual-paraboloid`` (level 0 of both paraboloids from the equirect),
-  ``mip generation`` (the rest of the chain), ``total`` (the pipeline's precompute: fused SH,
-  convolve, the dual-paraboloid chain);
-- the forward shading pass, per million shaded pixels at the stated sample count.
+  of its two), ``SH convolve`` (:math:`\hat A_l` and RH01's 4x4 matrices), ``dual-paraboloid``
+  (level 0 of both paraboloids from the equirect, :func:`realtime_model.dual_paraboloid.build_level0`),
+  ``mip generation`` (the rest of the chain from that level 0, packed), ``total`` (the pipeline's
+  precompute: fused SH, convolve, the dual-paraboloid chain);
+- the forward shading pass, per million shaded pixels at the stated sample count;
+- the ``dp.supersample`` trade: the total at 1, 2 and 4 lookups per texel side, beside the error
+  each leaves in the dual-paraboloid levels of a captured map.
 
 Every stage is synchronised (drjit is lazy: each timed call evaluates its outputs with ``dr.eval``
 and waits with ``dr.sync_thread``), the first call is timed apart as warm-up (it includes JIT
@@ -17,13 +19,17 @@ compilation), then ``repeats`` calls give the median and the spread (min, max).
 
 Baselines on the same input, so that the figures compare across machines:
 
-- ``numpy``: the same stages in vectorised float64 numpy (SH by the texel quadrature, the
-  dual-paraboloid level 0 by bilinear equirect lookups, mips by 2x2 solid-angle means);
-- ``floor``: the streaming floor, one fused drjit sum over the map's three channels -- the time
-  to read the map once, which bounds any SH transform from below.
+- ``numpy``: the same stages in vectorised float64 numpy (SH by the texel quadrature,
+  :func:`validation.reference.sh_float64`; the dual-paraboloid chain,
+  :func:`validation.reference.dual_paraboloid_float64`);
+- ``floor``: the streaming floor, the faster of two single drjit passes that read the map's three
+  channels once (:func:`floor_ms`) -- a bound from below on any SH transform.
 
 Growth: time against the map's texel count and against the sample count, with the fitted exponent
 of ``time ~ size^k`` (1 is linear; above 1.15 is flagged super-linear).
+
+``--backend cuda`` runs the same in a process whose real-time model is on drjit's CUDA backend
+(``DECORVAL_BACKEND=cuda``, :mod:`realtime_model._dr`); without a CUDA device it is refused.
 """
 from __future__ import annotations
 
@@ -39,7 +45,7 @@ from realtime_model import dual_paraboloid as _dp
 from realtime_model import envmap as _envmap
 from realtime_model import pipeline as _pipe
 from realtime_model import sh_irradiance as _sh
-from realtime_model._dr import Array3f, Float, dr
+from realtime_model._dr import Array3f, ArrayXf, Float, UInt32, dr
 
 from .errors import InputError
 
@@ -114,12 +120,11 @@ def drjit_stages(rgb: np.ndarray, settings, repeats: int) -> dict:
             state["M"] = _sh.irradiance_matrices(state["L"])
 
     def dp_level0():
-        state["dp0"] = _dp.build(env, dps.resolution, 1, dps.supersample, dps.border, dps.mip_filter)
-        _sync(state["dp0"].channels)
+        state["dp0"] = _dp.build_level0(env, dps.resolution, dps.supersample, dps.border, dps.mip_levels or None)
+        _sync(*state["dp0"])
 
     def mips():
-        state["dp"] = _dp.build(env, dps.resolution, dps.mip_levels or None, dps.supersample, dps.border,
-                                dps.mip_filter)
+        state["dp"] = _dp.build_mips(*state["dp0"], dps.resolution, dps.mip_levels or None, dps.mip_filter)
         _sync(state["dp"].channels)
 
     def total():
@@ -128,43 +133,42 @@ def drjit_stages(rgb: np.ndarray, settings, repeats: int) -> dict:
 
     out = {"SH transform": _time(transform, repeats), "SH integrate": _time(integrate, repeats),
            "SH transform + integrate, fused": _time(fused, repeats),
-           "SH convolve": _time(convolve, repeats), "dual-paraboloid": _time(dp_level0, repeats)}
-    full = _time(mips, repeats)
-    # mip generation: the whole chain's build minus level 0's
-    out["mip generation"] = {k: (max(full[k] - out["dual-paraboloid"][k], 0.0) if k.endswith("_ms") else full[k])
-                             for k in full}
+           "SH convolve": _time(convolve, repeats), "dual-paraboloid": _time(dp_level0, repeats),
+           "mip generation": _time(mips, repeats)}
     out["total"] = _time(total, repeats)
     return out
 
 
 def floor_ms(rgb: np.ndarray, repeats: int) -> dict:
-    """One fused pass over the map: the sum of its three channels."""
+    """The streaming floor: the fastest of two single passes that read every texel of the three channels.
+
+    ``sum``: ``dr.sum`` of the channels' sum (drjit evaluates the sum into memory, then reduces it);
+    ``packets``: each lane reads 8 adjacent texels of each channel as one packet and adds them in
+    registers, then one reduction of the lanes (no intermediate array). The floor is the faster one.
+    """
+    H, W = rgb.shape[:2]
     chans = tuple(Float(np.ascontiguousarray(rgb[..., c]).ravel()) for c in range(3))
     dr.eval(*chans)
+    P = next(p for p in (8, 4, 2, 1) if (W * H) % p == 0)
 
-    def one():
-        s = dr.sum(chans[0] + chans[1] + chans[2])
-        _sync(s)
-    return _time(one, repeats)
+    def by_sum():
+        _sync(dr.sum(chans[0] + chans[1] + chans[2]))
 
-
-def _bilinear_equirect_numpy(rgb, d):
-    H, W = rgb.shape[:2]
-    u = (np.arctan2(d[..., 0], d[..., 1]) / (2 * math.pi)) % 1.0
-    v = np.arccos(np.clip(d[..., 2], -1, 1)) / math.pi
-    x, y = u * W - 0.5, v * (H - 1)
-    x0 = np.floor(x).astype(np.int64)
-    y0 = np.minimum(np.floor(y).astype(np.int64), H - 2)
-    fx, fy = (x - x0)[..., None], (y - y0)[..., None]
-    x0 %= W
-    x1 = (x0 + 1) % W
-    a = rgb[y0, x0] * (1 - fx) + rgb[y0, x1] * fx
-    b = rgb[y0 + 1, x0] * (1 - fx) + rgb[y0 + 1, x1] * fx
-    return a * (1 - fy) + b * fy
+    def by_packets():
+        i = dr.arange(UInt32, W * H // P)
+        acc = Float(0.0)
+        for ch in chans:
+            v = dr.gather(ArrayXf, ch, i, shape=(P, W * H // P)) if P > 1 else [dr.gather(Float, ch, i)]
+            for k in range(P):
+                acc = acc + v[k]
+        _sync(dr.sum(acc))
+    ways = {"sum": _time(by_sum, repeats), "packets": _time(by_packets, repeats)}
+    best = min(ways, key=lambda k: ways[k]["median_ms"])
+    return dict(ways[best], method=best, methods={k: v["median_ms"] for k, v in ways.items()})
 
 
 def numpy_stages(rgb: np.ndarray, settings, repeats: int) -> dict:
-    from .reference import sh_float64
+    from .reference import dual_paraboloid_float64, sh_float64
     dps = settings.dp
     rgb64 = rgb.astype(np.float64)
     state = {}
@@ -173,23 +177,7 @@ def numpy_stages(rgb: np.ndarray, settings, repeats: int) -> dict:
         state["L"] = sh_float64(rgb64)
 
     def dp_all():
-        R, sub = dps.resolution, dps.supersample
-        s, t = _dp.texel_centers(R, sub)
-        lv = []
-        for upper in (True, False):
-            d = _dp.st_to_direction(s, t, upper)
-            L = _bilinear_equirect_numpy(rgb64, d)
-            w = (4.0 / (1.0 + s * s + t * t) ** 2)[..., None]
-            lv.append((L * w).reshape(R, sub, R, sub, 3).sum(axis=(1, 3)) / w.reshape(R, sub, R, sub, 1).sum(axis=(1, 3)))
-        level = np.stack(lv)
-        state["dp0"] = level
-        levels = [level]
-        while level.shape[1] > 1:
-            r = level.shape[1] // 2
-            w = _dp.texel_solid_angles(2 * r)[None, ..., None]
-            level = (level * w).reshape(2, r, 2, r, 2, 3).sum(axis=(2, 4)) / w.reshape(1, r, 2, r, 2, 1).sum(axis=(2, 4))
-            levels.append(level)
-        state["dp"] = levels
+        state["dp"] = dual_paraboloid_float64(rgb64, dps.resolution, dps.supersample, 0.0, dps.mip_filter)
     t_sh = _time(sh, repeats)
     t_dp = _time(dp_all, repeats)
     return {"SH transform + integrate": t_sh, "dual-paraboloid + mips": t_dp,
@@ -218,6 +206,56 @@ def forward_ms_per_mpx(rgb: np.ndarray, settings, samples_list, repeats: int, pi
     return out
 
 
+#: Captured map of the accuracy column of the ``dp.supersample`` trade (the brightest small lamps of the six).
+TRADE_MAP = Path(__file__).resolve().parents[1] / "scenes" / "envmaps" / "interior.exr"
+TRADE_SUPERSAMPLES = (1, 2, 4)
+TRADE_REFERENCE = 16
+
+
+def dp_level_errors(levels, ref, which=(0, 2, 4)) -> dict:
+    """Solid-angle-weighted RMS difference of dual-paraboloid levels, relative to the reference's mean."""
+    out = {}
+    for k in which:
+        if k >= len(ref):
+            continue
+        w = _dp.texel_solid_angles(ref[k].shape[1])[None, ..., None]
+        mean = float((ref[k] * w).sum() / w.sum() / 3)
+        rms = math.sqrt(float(((levels[k] - ref[k]) ** 2 * w).sum() / w.sum() / 3))
+        out[str(k)] = rms / mean
+    return out
+
+
+def supersample_trade(rgb: np.ndarray, settings, repeats: int) -> dict:
+    """The precompute total at each ``dp.supersample``, beside what it costs in accuracy.
+
+    Time: the whole precompute on the bench map. Accuracy: on a captured map (:data:`TRADE_MAP`,
+    whose lamps are a few texels of up to 25,000x the sensor's white), each level's RMS difference
+    from a ``16 x 16``-lookup build, relative to the level's mean: a lookup grid too coarse for
+    such lamps hits or misses them, and the coarser levels inherit it.
+    """
+    env = _envmap.Equirect.from_array(rgb)
+    lut = np.zeros((2, 2, 2), np.float32)
+    acc_env = None
+    if TRADE_MAP.exists():
+        from .imageio import read_envmap
+        acc_env = _envmap.Equirect.from_array(read_envmap(TRADE_MAP))
+        R = settings.dp.resolution
+        ref = _dp.build(acc_env, R, None, TRADE_REFERENCE, settings.dp.border, settings.dp.mip_filter).level_arrays
+    out = {"map": TRADE_MAP.name if acc_env is not None else None, "reference_supersample": TRADE_REFERENCE,
+           "default": settings.dp.supersample, "rows": {}}
+    for sub in sorted(set(TRADE_SUPERSAMPLES) | {settings.dp.supersample}):
+        st = settings.with_overrides({"dp.supersample": sub})
+
+        def total():
+            _sync(_pipe.precompute(env, st, lut=lut).dp.channels)
+        row = {"total": _time(total, repeats)}
+        if acc_env is not None:
+            lv = _dp.build(acc_env, st.dp.resolution, None, sub, st.dp.border, st.dp.mip_filter).level_arrays
+            row["level_rms_error"] = dp_level_errors(lv, ref)
+        out["rows"][str(sub)] = row
+    return out
+
+
 def growth_exponent(xs, ys) -> float:
     """k of ys ~ xs^k by least squares in log-log; NaN with fewer than two points or a time of 0."""
     if len(xs) < 2 or min(ys) <= 0:
@@ -225,7 +263,15 @@ def growth_exponent(xs, ys) -> float:
     return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
 
 
-def device_name() -> str:
+def device_name(backend: str = "llvm") -> str:
+    if backend == "cuda":
+        import subprocess
+        try:
+            out = subprocess.run(["nvidia-smi", "--query-gpu=name", "--format=csv,noheader"], capture_output=True,
+                                 text=True, timeout=20).stdout.strip().splitlines()
+            return out[0] if out else "CUDA device"
+        except (OSError, subprocess.SubprocessError):
+            return "CUDA device"
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):
@@ -241,12 +287,14 @@ def run_bench(sizes, backend: str, repeats: int = 7, samples=(8, 32, 128), setti
     import drjit
     import mitsuba
 
+    from realtime_model import _dr
+
     from . import __version__
-    if backend != "llvm":
-        raise InputError(f"--backend {backend}: the real-time model is built on drjit's LLVM backend here "
-                         f"(realtime_model/_dr.py); the cuda row is not measured on this machine")
+    if backend != _dr.BACKEND:
+        raise InputError(f"--backend {backend}: this process runs the real-time model on {_dr.BACKEND} "
+                         f"(DECORVAL_BACKEND); 'decorval bench --backend {backend}' starts one on {backend}")
     settings = settings or _pipe.RealtimeSettings()
-    data = {"schema_version": BENCH_SCHEMA, "backend": backend, "device": device_name(),
+    data = {"schema_version": BENCH_SCHEMA, "backend": backend, "device": device_name(backend),
             "threads": os.cpu_count(), "versions": {"decorval": __version__, "drjit": drjit.__version__,
                                                    "mitsuba": mitsuba.__version__, "numpy": np.__version__},
             "settings": settings.as_dict(), "repeats": repeats, "sizes": {}, "seed_table_1": {
@@ -266,6 +314,8 @@ def run_bench(sizes, backend: str, repeats: int = 7, samples=(8, 32, 128), setti
             "ratios": {"total_over_floor": tot / fl["median_ms"] if fl["median_ms"] > 0 else None,
                        "numpy_over_total": npy["total"]["median_ms"] / tot if tot > 0 else None}}
     w0, h0 = sizes[min(range(len(sizes)), key=lambda i: abs(sizes[i][0] - 2048))]
+    # the trade before the forward pass, whose large arrays would otherwise share the caches with it
+    data["supersample_trade"] = dict(supersample_trade(_map(w0, h0), settings, repeats), size=f"{w0}x{h0}")
     data["forward"] = {"size": f"{w0}x{h0}", "ms_per_mpx": forward_ms_per_mpx(_map(w0, h0), settings, samples, repeats)}
     xs = [data["sizes"][k]["texels"] for k in data["sizes"]]
     data["growth"] = {s: growth_exponent(xs, [data["sizes"][k]["stages"][s]["median_ms"] for k in data["sizes"]])
@@ -324,7 +374,8 @@ def build_bench_report(data: dict, out_path) -> Path:
          f"<h1>decorval bench: {html.escape(data['backend'])} on {html.escape(data['device'])}</h1>",
          f"<p class='small'>{data['threads']} threads; median of {data['repeats']} calls after one warm-up call "
          f"(whose extra time, mostly JIT compilation, is the 'jit' column); versions "
-         f"{html.escape(str(data['versions']))}. GPU (cuda): not measured.</p>",
+         f"{html.escape(str(data['versions']))}."
+         + (" GPU (cuda): not measured on this machine." if data["backend"] != "cuda" else "") + "</p>",
          "<h2>Precompute per live frame, beside the seed's Table 1</h2><table><tr><th class='l'>stage</th>"]
     keys = list(data["sizes"])
     for k in keys:
@@ -347,7 +398,26 @@ def build_bench_report(data: dict, out_path) -> Path:
                  f"<td>{d['ratios']['total_over_floor']:.1f}×</td><td>{d['numpy']['total']['median_ms']:.0f}</td>"
                  f"<td>{d['ratios']['numpy_over_total']:.1f}×</td></tr>")
     h.append("</table><p class='small'>Targets (CPU, 2048×1024): total within 3× the floor, and at least 20× faster "
-             "than numpy.</p>")
+             "than numpy. The floor is the faster of two full reads of the map ("
+             + "; ".join(f"{html.escape(k)}: " + ", ".join(f"{m} {v:.2f} ms" for m, v in
+                                                         data["sizes"][k]["floor"].get("methods", {}).items())
+                         for k in keys) + ").</p>")
+    tr = data.get("supersample_trade")
+    if tr:
+        h.append(f"<h2>What the dual paraboloid's supersampling costs, and buys</h2><p>Precompute total on the "
+                 f"{tr['size']} bench map at each <code>dp.supersample</code> (lookups per texel side of level 0; "
+                 f"default {tr['default']}), beside each level's RMS difference from a {tr['reference_supersample']}²-"
+                 f"lookup build of the captured map <code>{html.escape(str(tr['map']))}</code>, relative to the "
+                 f"level's mean.</p><table><tr><th>dp.supersample</th><th>total ms</th><th>total / floor</th>"
+                 f"<th>level 0</th><th>level 2</th><th>level 4</th></tr>")
+        fl = data["sizes"].get(tr["size"], {}).get("floor", {}).get("median_ms")
+        for sub, row in tr["rows"].items():
+            t = row["total"]["median_ms"]
+            e = row.get("level_rms_error", {})
+            h.append(f"<tr><td>{sub}</td><td>{t:.2f}</td><td>{(t / fl if fl else float('nan')):.1f}×</td>"
+                     + "".join(f"<td>{100 * e[k]:.1f}%</td>" if k in e else "<td>–</td>" for k in ("0", "2", "4"))
+                     + "</tr>")
+        h.append("</table>")
     fw = data["forward"]["ms_per_mpx"]
     h.append(f"<h2>Forward shading pass</h2><p>ms per million shaded pixels ({data['forward']['size']} map): "
              + ", ".join(f"{n} samples: {fw[n]['median_ms']:.0f}" for n in fw)

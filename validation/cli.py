@@ -189,6 +189,17 @@ def _cmd_bench(args) -> int:
             raise InputError(f"--samples {args.samples!r}: expected integers, e.g. 8,32,128") from None
     if args.repeats < 1:
         raise InputError(f"--repeats {args.repeats}: at least 1")
+    from realtime_model import _dr
+    if args.backend != _dr.BACKEND:  # the array types are fixed at import: run the bench in a fresh process
+        if not _dr.backend_available(args.backend):
+            raise InputError(f"--backend {args.backend}: drjit finds no {args.backend.upper()} device or driver on "
+                             f"this machine; the {args.backend} row stays 'not measured'")
+        import os
+        import subprocess
+        cmd = [sys.executable, "-m", "validation.cli", "bench", "--sizes", args.sizes, "--backend", args.backend,
+               "--samples", args.samples, "--repeats", str(args.repeats), "--out", args.out]
+        return subprocess.call(cmd + (["--quiet"] if args.quiet else []),
+                               env=dict(os.environ, DECORVAL_BACKEND=args.backend))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     data = run_bench(sizes, args.backend, args.repeats, samples, progress=None if args.quiet else sys.stderr)

@@ -22,15 +22,26 @@ def test_bench_writes_json_and_report(tmp_path, capsys):
             assert t["median_ms"] >= 0 and t["min_ms"] <= t["median_ms"] <= t["max_ms"] and t["repeats"] == 1
         assert s["floor"]["median_ms"] > 0 and s["numpy"]["total"]["median_ms"] > 0
         assert s["ratios"]["total_over_floor"] > 0
+        assert set(s["floor"]["methods"]) == {"sum", "packets"}
+        assert s["floor"]["median_ms"] == min(s["floor"]["methods"].values())
     assert set(d["forward"]["ms_per_mpx"]) == {"4", "8"}
+    tr = d["supersample_trade"]
+    assert set(tr["rows"]) == {"1", "2", "4"} and tr["default"] == 4 and tr["map"] == "interior.exr"
+    err = {k: r["level_rms_error"] for k, r in tr["rows"].items()}
+    # more lookups per texel, closer to the 16 x 16 reference, on every level reported
+    for lvl in ("0", "2", "4"):
+        assert err["4"][lvl] < err["1"][lvl]
     assert set(d["growth"]) >= set(STAGES) | {"forward vs samples"}
     assert d["seed_table_1"]["stages_ms"]["total"] == list(SEED_TABLE_1["total"])
     html = (out / "bench.html").read_text()
     assert "Table 1" in html and "not measured" in html and "data:image/png;base64," in html
+    assert "dp.supersample" in html
 
 
 def test_bench_bad_input(capsys):
     with pytest.raises(InputError, match="W = 2H"):
         parse_sizes("100x100")
-    assert main(["bench", "--sizes", "64x32", "--backend", "cuda", "--out", "/tmp/x"]) == 2
-    assert "not measured on this machine" in capsys.readouterr().err
+    from realtime_model import _dr
+    if not _dr.backend_available("cuda"):
+        assert main(["bench", "--sizes", "64x32", "--backend", "cuda", "--out", "/tmp/x"]) == 2
+        assert "finds no CUDA device" in capsys.readouterr().err
