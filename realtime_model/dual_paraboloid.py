@@ -175,7 +175,8 @@ def build_level0(env: _envmap.Equirect, resolution: int = DP_RESOLUTION, supersa
             inv = 1.0 / (1.0 + r2)
             z = (1.0 - r2) * inv
             w = 4.0 * inv * inv
-            L = _envmap.radiance(env, Array3f(2.0 * s * inv, 2.0 * t * inv, dr.select(lower, -z, z)))
+            # (2s, 2t, +-(1 - r^2)) / (1 + r^2) is a unit vector: no normalisation needed
+            L = _envmap.radiance(env, Array3f(2.0 * s * inv, 2.0 * t * inv, dr.select(lower, -z, z)), unit=True)
             num = [dr.fma(L[c], w, num[c]) for c in range(3)]
             den = den + w
     level = [num[c] / den for c in range(3)]

@@ -91,9 +91,10 @@ def uv_to_direction(u, v):
     return Array3f(st * sp, st * cp, ct)
 
 
-def radiance(env: Equirect, d) -> Array3f:
-    """:math:`L(\\omega)` for world direction(s) ``d`` (need not be normalised)."""
-    d = world_to_map(Array3f(dr.normalize(Array3f(d))), env.rotation_deg)
+def radiance(env: Equirect, d, unit: bool = False) -> Array3f:
+    """:math:`L(\\omega)` for world direction(s) ``d`` (normalised here unless ``unit`` says they are)."""
+    d = Array3f(d) if unit else Array3f(dr.normalize(Array3f(d)))
+    d = world_to_map(d, env.rotation_deg)
     u, v = direction_to_uv(d)
     W, H = env.width, env.height
     x = u * W - 0.5
