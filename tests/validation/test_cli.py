@@ -124,6 +124,16 @@ def test_bad_libllvm_is_explained_not_aborted(tmp_path):
     assert len(lines) == 1 and "libLLVM 15" in lines[0] and "libllvm19" in lines[0]
 
 
+def test_unknown_backend_is_one_line(tmp_path):
+    """DECORVAL_BACKEND picks the real-time model's drjit backend; anything but llvm/cuda stops at once."""
+    env = dict(os.environ, DECORVAL_BACKEND="metal")
+    r = subprocess.run([sys.executable, "-m", "validation.cli", "sh", str(ROOT / "scenes/envmaps/studio.exr")],
+                       env=env, capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "DECORVAL_BACKEND='metal'" in lines[0] and "llvm, cuda" in lines[0]
+
+
 def test_interrupted_run_keeps_finished_cases(tiny_suite, tmp_path, monkeypatch):
     from validation import runner
     from validation.suite import load_suite
