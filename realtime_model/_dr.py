@@ -8,6 +8,7 @@
 - ``cuda``: an NVIDIA GPU (``drjit.cuda.ad``), for ``decorval bench --backend
   cuda``; the GT side stays on the CPU variant and is not used there.
 """
+import importlib
 import os
 
 from ._backend import BackendError, ensure_llvm
@@ -26,28 +27,9 @@ else:
 
 import drjit as dr  # noqa: E402,F401  (re-exported)
 
-if BACKEND == "cuda":
-    from drjit.cuda.ad import (  # noqa: E402,F401
-        Array2f,
-        Array3f,
-        ArrayXf,
-        Bool,
-        Float,
-        Float64,
-        TensorXf,
-        UInt32,
-    )
-else:
-    from drjit.llvm.ad import (  # noqa: E402,F401
-        Array2f,
-        Array3f,
-        ArrayXf,
-        Bool,
-        Float,
-        Float64,
-        TensorXf,
-        UInt32,
-    )
+_types = importlib.import_module(f"drjit.{BACKEND}.ad")
+Array2f, Array3f, ArrayXf, Bool = _types.Array2f, _types.Array3f, _types.ArrayXf, _types.Bool
+Float, Float64, TensorXf, UInt32 = _types.Float, _types.Float64, _types.TensorXf, _types.UInt32
 
 
 def backend_available(name: str) -> bool:
