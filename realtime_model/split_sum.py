@@ -75,6 +75,20 @@ def _fan_out(centre, alpha, n_samples: int, sequence: str):
     return dr.gather(Array3f, centre, pt), dr.gather(Float, alpha, pt), u1, u2
 
 
+def _sample_sum(value, n_samples: int):
+    """Sum of each shading point's ``n_samples`` consecutive lanes.
+
+    For a power-of-two count, ``block_sum`` in symbolic mode: every lane is scatter-added into its
+    point's sum in the kernel that computes it, instead of first writing all ``points x samples``
+    values to memory -- half the forward pass's time at 32 samples. drjit's CPU backend hands
+    lanes to its threads in blocks of 16384, so a power-of-two count never splits a point between
+    two threads, and the summation order, with every bit of the result, is the same on every run.
+    Other counts could be split; they keep the evaluated reduction, whose order is fixed.
+    """
+    pow2 = n_samples & (n_samples - 1) == 0 and n_samples <= 4096
+    return dr.block_sum(value, n_samples, mode="symbolic" if pow2 else "evaluated")
+
+
 def _sample_lod(dp, pdf, l, n_samples: int, lod_bias: float, lod_formula: str):
     """Mip level of each filtered sample: Colbert & Krivanek eq. 13, or 0 (no filtering)."""
     if lod_formula == "colbert_krivanek":
@@ -114,8 +128,8 @@ def prefiltered_radiance(dp: _dp.DualParaboloid, R, roughness, n_samples: int = 
     lod = _sample_lod(dp, pdf, l, n_samples, lod_bias, lod_formula)
     L = _dp.lookup(dp, l, lod)
     w = dr.maximum(NoL, 0.0)
-    num = dr.block_sum(L * w, n_samples)
-    den = dr.block_sum(w, n_samples)
+    num = _sample_sum(L * w, n_samples)
+    den = _sample_sum(w, n_samples)
     return num / dr.maximum(den, 1e-20)
 
 
@@ -245,4 +259,4 @@ def specular_filtered_is(dp: _dp.DualParaboloid, wo, base_color, roughness, meta
     F = F_Schlick(VoH, F0)
     g_vis = dr.select((NoL > 0) & (VoH > 0) & (NoV > 0),
                       G_separable(NoL, NoV, ak) * VoH / dr.maximum(NoH * NoV, 1e-12), 0.0)
-    return dr.block_sum(L * F * g_vis, n_samples) / n_samples
+    return _sample_sum(L * F * g_vis, n_samples) / n_samples

@@ -89,3 +89,19 @@ def test_prefiltered_radiance_at_low_roughness_is_the_mirror_lookup():
     L = ss.prefiltered_radiance(m, R, 0.02, 32)
     assert float(np.asarray(L[0])[0]) == pytest.approx(1 + 0.5 * 0.6, rel=2e-3)
     assert float(np.asarray(L[1])[0]) == pytest.approx(1 + 0.5 * 0.8, rel=2e-3)
+
+
+@pytest.mark.parametrize("n_samples", [8, 32, 100])
+def test_sample_sums_are_the_block_sums_and_repeat_bit_for_bit(n_samples):
+    """The per-point sample sum (symbolic for powers of two) is the evaluated block sum to rounding,
+    and a second evaluation gives the same bits (no point's samples are split between threads)."""
+    from realtime_model._dr import dr
+    rng = np.random.default_rng(n_samples)
+    n_pts = 40_000  # several of drjit's 16384-lane blocks
+    vals = rng.lognormal(0.0, 2.0, n_pts * n_samples).astype(np.float32)
+    got = np.asarray(ss._sample_sum(Float(vals), n_samples))
+    want = np.asarray(dr.block_sum(Float(vals), n_samples, mode="evaluated"))
+    np.testing.assert_allclose(got, want, rtol=2e-6)
+    np.testing.assert_allclose(got, vals.astype(np.float64).reshape(n_pts, n_samples).sum(axis=1), rtol=2e-5)
+    for _ in range(3):
+        assert np.array_equal(np.asarray(ss._sample_sum(Float(vals), n_samples)), got)
