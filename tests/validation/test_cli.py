@@ -113,24 +113,25 @@ def test_not_an_exr(tmp_path, capsys):
     assert "not an OpenEXR file" in capsys.readouterr().err
 
 
+def _sh_in_fresh_process(**env) -> tuple:
+    """``decorval sh`` on a shipped map in a new interpreter with ``env`` added: (exit status, stderr lines)."""
+    r = subprocess.run([sys.executable, "-m", "validation.cli", "sh", str(ROOT / "scenes/envmaps/studio.exr")],
+                       env=dict(os.environ, **env), capture_output=True, text=True, cwd=ROOT)
+    return r.returncode, r.stderr.strip().splitlines()
+
+
 @pytest.mark.skipif(not os.path.exists("/usr/lib/x86_64-linux-gnu/libLLVM-15.so.1"), reason="needs libLLVM 15")
 def test_bad_libllvm_is_explained_not_aborted(tmp_path):
     """With libLLVM 15, drjit would abort natively; decorval stops first with one line and exit 2."""
-    env = dict(os.environ, DRJIT_LIBLLVM_PATH="/usr/lib/x86_64-linux-gnu/libLLVM-15.so.1")
-    r = subprocess.run([sys.executable, "-m", "validation.cli", "sh", str(ROOT / "scenes/envmaps/studio.exr")],
-                       env=env, capture_output=True, text=True, cwd=ROOT)
-    assert r.returncode == 2
-    lines = r.stderr.strip().splitlines()
+    rc, lines = _sh_in_fresh_process(DRJIT_LIBLLVM_PATH="/usr/lib/x86_64-linux-gnu/libLLVM-15.so.1")
+    assert rc == 2
     assert len(lines) == 1 and "libLLVM 15" in lines[0] and "libllvm19" in lines[0]
 
 
 def test_unknown_backend_is_one_line(tmp_path):
     """DECORVAL_BACKEND picks the real-time model's drjit backend; anything but llvm/cuda stops at once."""
-    env = dict(os.environ, DECORVAL_BACKEND="metal")
-    r = subprocess.run([sys.executable, "-m", "validation.cli", "sh", str(ROOT / "scenes/envmaps/studio.exr")],
-                       env=env, capture_output=True, text=True, cwd=ROOT)
-    assert r.returncode == 2
-    lines = r.stderr.strip().splitlines()
+    rc, lines = _sh_in_fresh_process(DECORVAL_BACKEND="metal")
+    assert rc == 2
     assert len(lines) == 1 and "DECORVAL_BACKEND='metal'" in lines[0] and "llvm, cuda" in lines[0]
 
 
