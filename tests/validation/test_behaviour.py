@@ -1,0 +1,53 @@
+"""A fixed small suite's results do not change when the code is reorganised.
+
+``tests/fixtures/behaviour_results.json`` holds the results of ``behaviour_suite.toml`` as the code
+wrote them before ``validation/`` was split into layers (timings, dates, paths and versions taken
+out). A run of the same suite now must reproduce every value in it exactly: each case's GT, real-time
+terms, errors, ladder and physical counterpart, the image metrics, the Pareto points and the GT noise
+study. Keys the results gained since (schema version 2) are allowed; none may be lost or changed.
+"""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+FIXTURES = ROOT / "tests" / "fixtures"
+#: Measured times, dates, absolute paths and library versions: they differ between runs and machines.
+NOT_COMPARED = {"seconds", "started", "finished", "precompute_seconds", "precompute_ms", "shade_ms_per_mpx",
+                "frame_ms", "gt_seconds", "rt_seconds", "resumed", "cached", "gt_cached", "lut_ms", "file",
+                "versions", "schema_version"}
+
+
+def differences(want, got, path="") -> list:
+    """Paths where ``got`` lacks or changes a value of ``want`` (keys only in ``got`` are allowed)."""
+    if isinstance(want, dict):
+        if not isinstance(got, dict):
+            return [f"{path}: expected a table"]
+        out = []
+        for k, v in want.items():
+            if k in NOT_COMPARED:
+                continue
+            out += differences(v, got[k], f"{path}.{k}") if k in got else [f"{path}.{k}: missing"]
+        return out
+    if isinstance(want, list):
+        if not isinstance(got, list) or len(got) != len(want):
+            return [f"{path}: expected a list of {len(want)}"]
+        return [d for i, (a, b) in enumerate(zip(want, got)) for d in differences(a, b, f"{path}[{i}]")]
+    return [] if want == got else [f"{path}: {want!r} before, {got!r} now"]
+
+
+def test_differences_finds_a_changed_value():
+    assert differences({"a": [1.0, {"b": 2.0}]}, {"a": [1.0, {"b": 2.0}], "new": 1}) == []
+    assert differences({"a": [1.0, {"b": 2.0}]}, {"a": [1.0, {"b": 2.0000001}]}) == [".a[1].b: 2.0 before, 2.0000001 now"]
+    assert differences({"a": 1}, {}) == [".a: missing"]
+
+
+def test_fixed_suite_results_unchanged(tmp_path):
+    out = tmp_path / "run"
+    subprocess.run([sys.executable, "-m", "validation.cli", "run", str(FIXTURES / "behaviour_suite.toml"),
+                    "--out", str(out), "--quiet", "--no-gt-cache"], check=True, cwd=ROOT)
+    want = json.loads((FIXTURES / "behaviour_results.json").read_text())
+    got = json.loads((out / "results.json").read_text())
+    diff = differences(want, got)
+    assert not diff, f"{len(diff)} values changed, first: {diff[:5]}"
