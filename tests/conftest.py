@@ -19,7 +19,7 @@ def envmap_path():
 def equirect():
     """Load a project env map as a :class:`realtime_model.envmap.Equirect` (cached)."""
     from realtime_model.envmap import Equirect
-    from validation.imageio import read_exr_rgb
+    from validation.io.exr import read_exr_rgb
     cache = {}
 
     def get(name, rotation_deg=0.0):
@@ -33,7 +33,7 @@ def equirect():
 @pytest.fixture
 def write_exr(tmp_path):
     """Write an (H, W, 3) array to an EXR under tmp_path; returns its path."""
-    from validation.imageio import write_exr_rgb
+    from validation.io.exr import write_exr_rgb
 
     def write(rgb, name="env.exr"):
         p = tmp_path / name
@@ -45,7 +45,7 @@ def write_exr(tmp_path):
 @pytest.fixture(autouse=True)
 def _private_gt_cache(tmp_path_factory, monkeypatch):
     """Every test gets an empty GT cache of its own (never the user's ~/.cache)."""
-    from validation.gt_cache import ENV_VAR
+    from validation.gt.cache import ENV_VAR
     monkeypatch.setenv(ENV_VAR, str(tmp_path_factory.mktemp("gtcache")))
 
 

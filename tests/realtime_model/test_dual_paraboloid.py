@@ -87,7 +87,7 @@ def test_mips_preserve_solid_angle_weighted_mean():
 @pytest.mark.parametrize("sub,mip_filter,rotation", [(3, "solid_angle", 20.0), (1, "box", 0.0), (4, "solid_angle", -75.0)])
 def test_chain_matches_the_float64_reference(sub, mip_filter, rotation):
     """The drjit build (both hemispheres per kernel) against the float64 numpy chain, level by level."""
-    from validation.reference import dual_paraboloid_float64
+    from validation.reference.quadrature import dual_paraboloid_float64
     rng = np.random.default_rng(sub)
     rgb = rng.lognormal(0.0, 1.5, (32, 64, 3)).astype(np.float32)
     m = dp.build(envmap.Equirect.from_array(rgb, rotation), 32, None, sub, True, mip_filter)

@@ -156,7 +156,7 @@ def _directions(n, seed):
 
 def test_more_samples_bring_plain_importance_sampling_to_the_exact_first_sum(equirect):
     """lod 0 + rotated Hammersley is plain Monte Carlo: its mean error falls as N grows."""
-    from validation.reference import exact_first_sum
+    from validation.reference.quadrature import exact_first_sum
     env = equirect("courtyard")
     m = dp.build(env, 256)
     R = _directions(24, 1)
@@ -219,7 +219,7 @@ def test_schlick_ggx_G_matches_smith_only_when_smooth_and_frontal():
 
 def test_bigger_luts_and_bilinear_lookup_approach_the_exact_albedo():
     """Between texel centres the LUT interpolates; the error falls with size, and bilinear beats nearest."""
-    from validation.reference import specular_albedo_quadrature
+    from validation.reference.quadrature import specular_albedo_quadrature
     rng = np.random.default_rng(7)
     pts = list(zip(0.1 + 0.85 * rng.random(12), 0.1 + 0.85 * rng.random(12)))
     ref = np.array([specular_albedo_quadrature(nov, r, n_u=1024, n_phi=256) for nov, r in pts])

@@ -7,7 +7,7 @@ import pytest
 from realtime_model import dual_paraboloid as dp
 from realtime_model import envmap, split_sum as ss
 from realtime_model._dr import Array3f, Float
-from validation.reference import specular_albedo_quadrature as albedo_quadrature
+from validation.reference.quadrature import specular_albedo_quadrature as albedo_quadrature
 
 
 @pytest.fixture(scope="module")

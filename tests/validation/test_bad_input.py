@@ -4,7 +4,7 @@ import OpenEXR
 import pytest
 
 from validation.cli import main
-from validation.imageio import write_exr_rgb
+from validation.io.exr import write_exr_rgb
 
 
 

@@ -4,9 +4,10 @@ import json
 
 import pytest
 
-from validation.bench import SEED_TABLE_1, STAGES, parse_sizes
+from validation.bench.measure import parse_sizes
+from validation.records.bench import SEED_TABLE_1, STAGES
 from validation.cli import main
-from validation.errors import InputError
+from validation.io.errors import InputError
 
 
 def test_bench_writes_json_and_report(tmp_path, capsys):

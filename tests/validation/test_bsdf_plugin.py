@@ -4,14 +4,14 @@ import math
 import numpy as np
 import pytest
 
-from validation.mitsuba_setup import mi
+from validation.gt.variant import mi
 import drjit as dr
 from mitsuba.chi2 import BSDFAdapter, ChiSquareTest, SphericalDomain
 
 from realtime_model import microfacet as mf
 from realtime_model._dr import Array3f
-from validation.groundtruth import decor_bsdf_dict
-from validation.reference import brdf_numpy
+from validation.gt.scene import decor_bsdf_dict
+from validation.reference.quadrature import brdf_numpy
 
 MATERIALS = [((0.45, 0.30, 0.18), 0.45, 0.0), ((0.56, 0.57, 0.58), 0.35, 1.0),
              ((0.20, 0.11, 0.06), 0.05, 0.0), ((0.42, 0.20, 0.09), 0.85, 0.2)]

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from validation.cli import main
-from validation.results import SCHEMA_VERSION
+from validation.records.results import SCHEMA_VERSION
 
 ROOT = Path(__file__).resolve().parents[2]
 SUITE = """
@@ -136,9 +136,10 @@ def test_unknown_backend_is_one_line(tmp_path):
 
 
 def test_interrupted_run_keeps_finished_cases(tiny_suite, tmp_path, monkeypatch):
-    from validation import runner
-    from validation.suite import load_suite
-    real = runner.SuiteRunner.run_case
+    from validation.run import runner
+    from validation.config import load_suite
+    from validation.cases.angle import AngleCases
+    real = AngleCases.record
     calls = []
 
     def flaky(self, case):
@@ -146,7 +147,7 @@ def test_interrupted_run_keeps_finished_cases(tiny_suite, tmp_path, monkeypatch)
         if len(calls) == 3:
             raise KeyboardInterrupt
         return real(self, case)
-    monkeypatch.setattr(runner.SuiteRunner, "run_case", flaky)
+    monkeypatch.setattr(AngleCases, "record", flaky)
     out = tmp_path / "out"
     with pytest.raises(KeyboardInterrupt):
         runner.run_suite(load_suite(tiny_suite), out, progress=None)

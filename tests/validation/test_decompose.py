@@ -7,7 +7,7 @@ import pytest
 
 from realtime_model import envmap
 from validation.cli import main
-from validation.reference import exact_first_sum, specular_albedo_quadrature
+from validation.reference.quadrature import exact_first_sum, specular_albedo_quadrature
 
 ROOT = Path(__file__).resolve().parents[2]
 

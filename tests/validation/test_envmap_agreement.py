@@ -2,12 +2,12 @@
 import numpy as np
 import pytest
 
-from validation.mitsuba_setup import mi
+from validation.gt.variant import mi
 import drjit as dr
 
 from realtime_model import envmap
 from realtime_model._dr import Array3f
-from validation.groundtruth import envmap_dict
+from validation.gt.scene import envmap_dict
 
 
 def _mitsuba_eval(path, rotation_deg, d):
@@ -57,7 +57,7 @@ def test_axes_match_mitsuba(envmap_path, equirect):
 def test_declared_chromaticities_are_adapted_not_reinterpreted(envmap_path):
     """city.exr declares sRGB primaries adapted to D50: with Bradford adaptation that is sRGB/D65 again."""
     import OpenEXR
-    from validation.imageio import read_exr_rgb, to_rec709_matrix
+    from validation.io.exr import read_exr_rgb, to_rec709_matrix
     chroma = OpenEXR.File(str(envmap_path("city"))).header()["chromaticities"]
     assert np.allclose(to_rec709_matrix(chroma), np.eye(3), atol=5e-4)
     raw = np.asarray(OpenEXR.File(str(envmap_path("city"))).channels()["RGB"].pixels, np.float64)

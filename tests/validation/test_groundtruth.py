@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from validation import groundtruth as G
-from validation.reference import reference_radiance
-from validation.reference import specular_albedo_quadrature as albedo_quadrature
+from validation.gt import scene as G
+from validation.reference.quadrature import reference_radiance
+from validation.reference.quadrature import specular_albedo_quadrature as albedo_quadrature
 
 L_CONST = np.array([0.5, 1.0, 2.0])
 

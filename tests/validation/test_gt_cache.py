@@ -5,18 +5,22 @@ import numpy as np
 import pytest
 
 from realtime_model.lights import PointLight
-from validation import groundtruth as G
-from validation import gt_cache as C
+from validation.gt import scene as G
+from validation.gt import cache as C
 from validation.cli import main
 
 BSDF = G.decor_bsdf_dict((0.45, 0.30, 0.18), 0.45, 0.0)
 ARGS = dict(rotation_deg=0.0, bsdf=BSDF, theta_deg=30.0, phi_deg=0.0, spp=16, pixels=8, seed=3)
 
 
-def _key(cache, env, **over):
+def _req(env, **over):
     a = {**ARGS, **over}
-    return cache.key(env, a["rotation_deg"], a["bsdf"], a["theta_deg"], a["phi_deg"], a["spp"], a["pixels"],
-                     a["seed"], a.get("lights", ()))
+    return G.AngleRender(str(env), a["rotation_deg"], a["bsdf"], a["theta_deg"], a["phi_deg"], a["spp"], a["pixels"],
+                         a["seed"], a.get("lights", ()))
+
+
+def _key(cache, env, **over):
+    return cache.key(_req(env, **over).key_doc())
 
 
 def test_the_key_depends_on_every_determinant(tmp_path, write_exr):
@@ -39,11 +43,9 @@ def test_round_trip_and_damaged_entries_are_rendered_again(tmp_path, write_exr):
     env = write_exr(np.full((16, 32, 3), 0.5, np.float32))
     cache = C.GTCache(tmp_path / "c", progress=None)
     a = dict(ARGS)
-    first, cached = C.render(cache, env, a["rotation_deg"], BSDF, a["theta_deg"], a["phi_deg"], a["spp"],
-                             a["pixels"], a["seed"])
+    first, cached = G.render_cached(cache, _req(env))
     assert not cached and cache.misses == 1
-    again, cached = C.render(cache, env, a["rotation_deg"], BSDF, a["theta_deg"], a["phi_deg"], a["spp"],
-                             a["pixels"], a["seed"])
+    again, cached = G.render_cached(cache, _req(env))
     assert cached and again == first
     entry = next((tmp_path / "c").rglob("*.json"))
     assert not list((tmp_path / "c").rglob(".tmp-*"))
@@ -54,10 +56,9 @@ def test_round_trip_and_damaged_entries_are_rendered_again(tmp_path, write_exr):
     for damaged in (good[: len(good) // 2], json.dumps(doc), good.replace(key, "0" * 64), ""):
         entry.write_text(damaged)
         assert cache.get(key) is None
-        r, cached = C.render(cache, env, a["rotation_deg"], BSDF, a["theta_deg"], a["phi_deg"], a["spp"],
-                             a["pixels"], a["seed"])
+        r, cached = G.render_cached(cache, _req(env))
         assert not cached and r.rgb == first.rgb  # same seed: the same render
-        assert cache.get(key) == r  # and the entry is whole again
+        assert G.GTResult(**cache.get(key)) == r  # and the entry is whole again
     assert cache.damaged == 8
 
 

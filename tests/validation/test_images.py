@@ -6,11 +6,24 @@ import pytest
 
 from realtime_model import pipeline as P
 from realtime_model.off_axis import Screen
-from validation import decor
-from validation.images import ImageCase, image_metrics, render_gt, render_rt
-from validation.realtime_adapter import RealtimeHarness
-from validation.suite import EnvmapSpec
-from validation.views import View, eye_at, named_views
+from validation.analysis.image_metrics import image_metrics
+from validation.cases import decor
+from validation.cases.image import ImageCase
+from validation.gt import image_scene
+from validation.cases.harness import RealtimeHarness
+from validation.config import EnvmapSpec
+from validation.cases.views import View, eye_at, named_views
+
+
+def render_gt(case, screen, width, spp, seed, physical=False):
+    """GT image and per-pixel standard error of an image case (:func:`validation.gt.image_scene.render_gt`)."""
+    r = case.render(screen, width, spp, seed)
+    out = image_scene.render_gt(r.as_physical() if physical else r)
+    return out["gt"], out["gt_stderr"]
+
+
+def render_rt(case, screen, width, spp, seed, pre):
+    return image_scene.render_rt(case.render(screen, width, spp, seed), pre)
 
 
 
@@ -85,7 +98,7 @@ def test_uniform_decor_image_agrees_with_the_angle_case_shader(write_exr):
     case = ImageCase(_uniform_decor((0.45, 0.30, 0.18), 0.45, 0.0), env, View("v", eye_at(60.0)))
     screen = Screen.table(1.2, 0.7)
     gt, se = render_gt(case, screen, 24, 256, 1)
-    pre = RealtimeHarness(P.RealtimeSettings().with_overrides({"dp.resolution": 64})).precomputed("c", path, 0.0)
+    pre = RealtimeHarness(P.RealtimeSettings().with_overrides({"dp.resolution": 64})).precomputed(EnvmapSpec("c", path))
     rt = render_rt(case, screen, 24, 16, 1, pre)
     assert gt.shape == rt.shape == (14, 24, 3)
     y_gt, y_rt = luminance_of(gt), luminance_of(rt)
@@ -129,7 +142,7 @@ spp = 16
 
 
 def test_physical_counterpart_of_a_metal_decor_needs_its_conductor():
-    from validation.images import physical_bsdf_dict, texture_dicts
+    from validation.gt.image_scene import physical_bsdf_dict, texture_dicts
     tex = texture_dicts(decor.procedural("rusted_metal", 16), (1.2, 0.7))
     d = physical_bsdf_dict(tex, "Cr", 1.0)
     assert d["type"] == "normalmap" and d["bsdf"]["type"] == "blendbsdf"
@@ -153,7 +166,7 @@ def test_physical_counterpart_agrees_with_the_model_at_normal_view_under_constan
 def test_uniform_decor_image_agrees_with_the_angle_case(envmap_path, theta):
     """The same material seen in the same direction: the image's centre (mean of its four central pixels,
     whose directions straddle the eye's symmetrically) against the angle case, for GT and real-time."""
-    from validation import groundtruth as G
+    from validation.gt import scene as G
     path = envmap_path("courtyard")
     env = EnvmapSpec("courtyard", path)
     c, r, m = (0.45, 0.30, 0.18), 0.45, 0.0
@@ -168,7 +181,7 @@ def test_uniform_decor_image_agrees_with_the_angle_case(envmap_path, theta):
     z = (y_img - angle.luminance) / np.hypot(se_img, angle.stderr_luminance)
     assert abs(z) < 4, (y_img, angle.luminance, z)
     harness = RealtimeHarness(P.RealtimeSettings())
-    pre = harness.precomputed("courtyard", path, 0.0)
+    pre = harness.precomputed(EnvmapSpec("courtyard", path))
     rt = render_rt(case, screen, 24, 16, 3, pre)
     rt_angle = harness.shade(pre, P.Material("oak", c, r, m), theta, 270.0)
     assert float(luminance_of(rt[centre]).mean()) == pytest.approx(float(luminance_of(np.array(rt_angle.rgb))),

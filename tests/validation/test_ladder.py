@@ -2,25 +2,29 @@
 import math
 
 import numpy as np
+
+from validation.config import EnvmapSpec
 import pytest
 
 from realtime_model import envmap, inverse_tone_mapping as itm, pipeline as P
-from validation import groundtruth as G
-from validation.ladder import STEPS, case_ladder, marginal
-from validation.realtime_adapter import RealtimeHarness
-from validation.reference import exact_irradiance_up
-from validation.reference_mc import EnvSampler
+from validation.gt import scene as G
+from validation.analysis.ladder import marginal
+from validation.cases.ladder import case_ladder
+from validation.records.vocabulary import LADDER_STEPS as STEPS
+from validation.cases.harness import RealtimeHarness
+from validation.reference.quadrature import exact_irradiance_up
+from validation.reference.monte_carlo import EnvSampler
 
 L_CONST = np.array([0.5, 1.0, 2.0])
 
 
 def _run(path, rgb, mat, theta, phi, settings=P.RealtimeSettings(), ldr=False):
     h = RealtimeHarness(settings)
-    pre = h.precomputed("env", path, 0.0)
+    pre = h.precomputed(EnvmapSpec("env", path))
     gt = G.render_case(G.envmap_dict(path), G.decor_bsdf_dict(mat.base_color, mat.roughness, mat.metallic),
                        theta, phi, spp=128, pixels=16, seed=5)
     rt = h.shade(pre, mat, theta, phi)
-    rt_ldr = h.shade(h.ldr_precomputed("env", path, 0.0)[0], mat, theta, phi) if ldr else None
+    rt_ldr = h.shade(h.ldr_precomputed(EnvmapSpec("env", path))[0], mat, theta, phi) if ldr else None
     E = exact_irradiance_up(pre.env)
     diffuse_exact = (1 - mat.metallic) * np.asarray(mat.base_color) / math.pi * E
     return case_ladder(pre, EnvSampler.build(pre.env), mat, theta, phi, gt, diffuse_exact, rt, 1, rt_ldr), rt

@@ -2,13 +2,15 @@
 import math
 
 import numpy as np
+
+from validation.config import EnvmapSpec
 import pytest
 
-from validation.mitsuba_setup import mi
+from validation.gt.variant import mi
 
 from realtime_model import lights, pipeline as P
 from realtime_model._dr import Array3f, Float
-from validation import groundtruth as G
+from validation.gt import scene as G
 
 
 def _gt_with(emitter, mat, theta, phi):
@@ -69,12 +71,12 @@ def test_spot_falloff_is_linear_in_angle():
 
 def test_spot_with_env_map_end_to_end(write_exr):
     """A case with a spot light on top of an env map: the light term adds exactly what GT adds."""
-    from validation.realtime_adapter import RealtimeHarness
+    from validation.cases.harness import RealtimeHarness
     rgb = np.full((64, 128, 3), 0.05, np.float32)
     path = write_exr(rgb)
     spot = lights.SpotLight((0.4, -0.3, 0.6), (0.0, 0.0, 0.0), (6.0, 5.5, 4.5), 25.0, 18.0)
     h = RealtimeHarness(P.RealtimeSettings().with_overrides({"dp.resolution": 64}))
-    pre = h.precomputed("dim", path, 0.0)
+    pre = h.precomputed(EnvmapSpec("dim", path))
     with_l = h.shade(pre, MAT, 40.0, 120.0, (spot,))
     without = h.shade(pre, MAT, 40.0, 120.0)
     g1 = G.render_case(G.envmap_dict(path), G.decor_bsdf_dict(MAT.base_color, MAT.roughness, MAT.metallic),

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from validation import groundtruth as G
-from validation.reference import reference_radiance
-from validation.suite import load_suite
+from validation.gt import scene as G
+from validation.reference.quadrature import reference_radiance
+from validation.config import load_suite
 
 pytestmark = pytest.mark.nightly
 
@@ -31,7 +31,7 @@ def test_exact_ladder_step_agrees_with_gt_on_the_quick_suite(tmp_path, envmap_pa
     or widened z distribution, or as a case far outside (|z| > 4.5, p ~ 1e-3 over 200 cases).
     """
     import numpy as np
-    from validation.runner import run_suite
+    from validation.run.runner import run_suite
     suite = load_suite(envmap_path("x").parents[1] / "suites" / "quick.toml")
     data = run_suite(suite, tmp_path / "quick", progress=None)
     z = np.array([s["z"] for c in data["cases"] for s in c["ladder"] if s["step"] == "exact"])

@@ -4,56 +4,58 @@ import math
 import numpy as np
 import pytest
 
-from validation import physical as P
+from validation.config import PhysicalSpec
+from validation.gt import physical as P
+from validation.reference import fresnel as F
 
 
 def test_dielectric_fresnel_published_values():
-    assert float(P.fresnel_dielectric(1.0, 1.5)) == pytest.approx(0.04, abs=1e-12)
-    assert float(P.fresnel_dielectric(0.0, 1.5)) == pytest.approx(1.0, abs=1e-12)
+    assert float(F.fresnel_dielectric(1.0, 1.5)) == pytest.approx(0.04, abs=1e-12)
+    assert float(F.fresnel_dielectric(0.0, 1.5)) == pytest.approx(1.0, abs=1e-12)
     # Brewster's angle, atan(1.5) = 56.31 deg: the p-polarised part vanishes, F = Rs / 2
     c = math.cos(math.atan(1.5))
     ct = math.sqrt(1 - (1 - c * c) / 1.5 ** 2)
     rs = (c - 1.5 * ct) / (c + 1.5 * ct)
-    assert float(P.fresnel_dielectric(c, 1.5)) == pytest.approx(0.5 * rs * rs, rel=1e-12)
+    assert float(F.fresnel_dielectric(c, 1.5)) == pytest.approx(0.5 * rs * rs, rel=1e-12)
 
 
 def test_conductor_fresnel_reduces_to_the_dielectric_when_k_is_zero():
     cs = np.linspace(0.01, 1.0, 50)
-    np.testing.assert_allclose(P.fresnel_conductor(cs, [1.5] * 3, [0.0] * 3)[:, 0], P.fresnel_dielectric(cs, 1.5),
+    np.testing.assert_allclose(F.fresnel_conductor(cs, [1.5] * 3, [0.0] * 3)[:, 0], F.fresnel_dielectric(cs, 1.5),
                                rtol=1e-10)
 
 
 def test_conductor_fresnel_at_normal_and_grazing_incidence():
     eta, k = np.array([0.2, 0.9, 1.1]), np.array([3.9, 2.5, 2.1])
-    np.testing.assert_allclose(P.fresnel_conductor(1.0, eta, k), P.conductor_F0(eta, k), rtol=1e-12)
-    np.testing.assert_allclose(P.fresnel_conductor(0.0, eta, k), 1.0, atol=1e-12)
+    np.testing.assert_allclose(F.fresnel_conductor(1.0, eta, k), F.conductor_F0(eta, k), rtol=1e-12)
+    np.testing.assert_allclose(F.fresnel_conductor(0.0, eta, k), 1.0, atol=1e-12)
 
 
 def test_schlick_endpoints():
-    np.testing.assert_allclose(P.fresnel_schlick(1.0, [0.04, 0.5, 0.9]), [0.04, 0.5, 0.9])
-    np.testing.assert_allclose(P.fresnel_schlick(0.0, [0.04, 0.5, 0.9]), 1.0)
+    np.testing.assert_allclose(F.fresnel_schlick(1.0, [0.04, 0.5, 0.9]), [0.04, 0.5, 0.9])
+    np.testing.assert_allclose(F.fresnel_schlick(0.0, [0.04, 0.5, 0.9]), 1.0)
 
 
 def test_named_conductor_is_loaded_from_the_measured_spectra():
-    eta, k = P.conductor_ior(P.PhysicalSpec(conductor="Cu"))
-    F0 = P.conductor_F0(eta, k)
+    eta, k = P.conductor_ior(PhysicalSpec(conductor="Cu"))
+    F0 = F.conductor_F0(eta, k)
     assert F0[0] > 0.9 and F0[0] > F0[1] > F0[2]  # copper: red
 
 
 def test_bsdf_dicts():
-    spec = P.PhysicalSpec(conductor="Cr")
+    spec = PhysicalSpec(conductor="Cr")
     assert P.bsdf_dict(spec, (0.4, 0.3, 0.2), 0.5, 0.0)["type"] == "roughplastic"
     assert P.bsdf_dict(spec, (0.4, 0.3, 0.2), 0.5, 1.0)["material"] == "Cr"
     mix = P.bsdf_dict(spec, (0.4, 0.3, 0.2), 0.5, 0.2)
     assert mix["type"] == "blendbsdf" and mix["weight"] == 0.2 and mix["bsdf_0"]["alpha"] == pytest.approx(0.25)
     with pytest.raises(ValueError, match="needs a conductor"):
-        P.bsdf_dict(P.PhysicalSpec(), (0.4, 0.3, 0.2), 0.5, 1.0)
+        P.bsdf_dict(PhysicalSpec(), (0.4, 0.3, 0.2), 0.5, 1.0)
 
 
 # --- the counterparts under constant light (furnace) ------------------------------------------------
 
 def _furnace(write_exr, bsdf, theta):
-    from validation import groundtruth as G
+    from validation.gt import scene as G
     path = write_exr(np.ones((32, 64, 3), np.float32))
     return G.render_case(G.envmap_dict(path), bsdf, theta, 0.0, spp=256, pixels=16, seed=2)
 
@@ -61,9 +63,9 @@ def _furnace(write_exr, bsdf, theta):
 def test_coated_base_colour_is_the_measured_diffuse_albedo(write_exr):
     """At normal view under white light the coated counterpart reflects base colour + its coating's albedo,
     as the model does (the substrate albedo is mapped; without that the coating would darken it by ~25 %)."""
-    from validation import groundtruth as G
+    from validation.gt import scene as G
     c, r = (0.45, 0.30, 0.18), 0.45
-    phys = _furnace(write_exr, P.bsdf_dict(P.PhysicalSpec(), c, r, 0.0), 0.0)
+    phys = _furnace(write_exr, P.bsdf_dict(PhysicalSpec(), c, r, 0.0), 0.0)
     model = _furnace(write_exr, G.decor_bsdf_dict(c, r, 0.0), 0.0)
     assert abs(phys.luminance / model.luminance - 1) < 0.02
     assert P.plastic_diffuse_gain(r) < 0.85  # ... which the mapping had to undo
@@ -71,9 +73,9 @@ def test_coated_base_colour_is_the_measured_diffuse_albedo(write_exr):
 
 
 def test_metal_with_matched_F0_agrees_at_normal_view_and_not_at_grazing(write_exr):
-    from validation import groundtruth as G
-    spec = P.PhysicalSpec(conductor="Cr")
-    F0 = P.conductor_F0(*P.conductor_ior(spec))
+    from validation.gt import scene as G
+    spec = PhysicalSpec(conductor="Cr")
+    F0 = F.conductor_F0(*P.conductor_ior(spec))
     out = {}
     for theta in (0.0, 85.0):
         phys = _furnace(write_exr, P.bsdf_dict(spec, F0, 0.35, 1.0), theta)
@@ -82,8 +84,8 @@ def test_metal_with_matched_F0_agrees_at_normal_view_and_not_at_grazing(write_ex
     assert abs(out[0.0]) < 0.01
     # Schlick's curve, anchored at F0, rises towards 1 earlier than chromium's exact Fresnel
     cos85 = math.cos(math.radians(85))
-    sch = float(P.fresnel_schlick(cos85, F0) @ [0.2126, 0.7152, 0.0722])
-    exact = float(P.fresnel_conductor(cos85, *P.conductor_ior(spec)) @ [0.2126, 0.7152, 0.0722])
+    sch = float(F.fresnel_schlick(cos85, F0) @ [0.2126, 0.7152, 0.0722])
+    exact = float(F.fresnel_conductor(cos85, *P.conductor_ior(spec)) @ [0.2126, 0.7152, 0.0722])
     assert (sch > exact) and out[85.0] > 0.02
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from realtime_model import envmap, pipeline as P
 from realtime_model._dr import Array3f, Float
-from validation import groundtruth as G
+from validation.gt import scene as G
 
 L_CONST = np.array([0.5, 1.0, 2.0])
 MATERIALS = [P.Material("oak", (0.45, 0.30, 0.18), 0.45, 0.0), P.Material("steel", (0.56, 0.57, 0.58), 0.35, 1.0),
@@ -23,7 +23,7 @@ def _wo(theta, phi):
 
 @pytest.fixture(scope="module")
 def constant(tmp_path_factory):
-    from validation.imageio import write_exr_rgb
+    from validation.io.exr import write_exr_rgb
     path = tmp_path_factory.mktemp("env") / "constant.exr"
     rgb = np.broadcast_to(L_CONST, (64, 128, 3)).astype(np.float32)
     write_exr_rgb(path, rgb)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from realtime_model import envmap
-from validation.reference import exact_irradiance_up, reference_radiance
+from validation.reference.quadrature import exact_irradiance_up, reference_radiance
 
 L_CONST = np.array([0.5, 1.0, 2.0])
 

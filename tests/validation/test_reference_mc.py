@@ -6,9 +6,9 @@ import pytest
 
 from realtime_model import envmap
 from realtime_model._dr import Array3f, Float
-from validation.groundtruth import view_direction
-from validation.reference import exact_irradiance_up, reference_radiance
-from validation.reference_mc import EnvSampler, specular_mc
+from realtime_model.pipeline import view_direction
+from validation.reference.quadrature import exact_irradiance_up, reference_radiance
+from validation.reference.monte_carlo import EnvSampler, specular_mc
 
 
 @pytest.fixture(scope="module")

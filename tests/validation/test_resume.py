@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from validation.results import non_finite_paths
+from validation.io.files import non_finite_paths
 
 ROOT = Path(__file__).resolve().parents[2]
 #: Keys whose values are measured times or dates: they differ between runs by nature.
@@ -84,15 +84,16 @@ def test_non_finite_values_are_found():
 
 
 def test_a_run_that_produces_nan_fails(suite, tmp_path, monkeypatch, capsys):
-    from validation import runner
+    from validation.run import runner
     from validation.cli import main
-    real = runner.SuiteRunner.run_case
+    from validation.cases.angle import AngleCases
+    real = AngleCases.record
 
     def poisoned(self, case):
         rec = real(self, case)
         rec["rt"]["rgb"][0] = float("nan")
         return rec
-    monkeypatch.setattr(runner.SuiteRunner, "run_case", poisoned)
+    monkeypatch.setattr(AngleCases, "record", poisoned)
     out = tmp_path / "nan"
     assert main(["run", str(suite), "--out", str(out), "--quiet", "--no-gt-cache"]) == 1
     err = capsys.readouterr().err

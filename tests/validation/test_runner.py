@@ -1,9 +1,9 @@
-"""SuiteRunner details: the independent re-render of exact-vs-GT outliers."""
+"""Angle cases: the independent re-render of exact-vs-GT outliers."""
 
 import numpy as np
 
-from validation.runner import SuiteRunner
-from validation.suite import load_suite
+from validation.cases.angle import AngleCases
+from validation.config import load_suite
 
 
 
@@ -11,9 +11,9 @@ def test_outliers_of_the_exact_step_get_an_independent_gt(tmp_path, suite_toml):
     p = tmp_path / "s.toml"
     p.write_text(suite_toml("interior", name="confirm", spp=64, theta=(30,), top="ladder = false"))
     suite = load_suite(p)
-    runner = SuiteRunner(suite, tmp_path / "out", progress=None)
+    runner = AngleCases(suite)
     case = suite.cases()[0]
-    gt = runner.run_case(case)["gt"]
+    gt = runner.record(case)["gt"]
     se_y = gt["stderr_luminance"]
     y = gt["luminance"]
     rgb = np.asarray(gt["rgb"])

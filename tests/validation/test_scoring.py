@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from realtime_model.tone_mapping import srgb_encode
-from validation.scoring import display_record, error_record
+from validation.analysis.scoring import display_record, error_record
 
 
 def test_error_record_units():

@@ -1,8 +1,8 @@
 """Stability at the extremes: every check of validation.stability holds."""
 import pytest
 
-from validation import stability as S
-from validation.imageio import read_envmap
+from validation.cases import stability as S
+from validation.io.exr import read_envmap
 
 
 @pytest.fixture(scope="module")

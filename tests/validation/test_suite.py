@@ -3,7 +3,7 @@ from pathlib import Path
 
 import pytest
 
-from validation.suite import SuiteError, load_suite
+from validation.config import SuiteError, load_suite
 
 ROOT = Path(__file__).resolve().parents[2]
 GOOD = """
@@ -152,7 +152,7 @@ def test_decor_suite_parses():
     s = load_suite(ROOT / "scenes" / "suites" / "decor.toml")
     im = s.images
     assert len(im.decors) >= 4 and len(im.envmaps) >= 2 and len(im.views) >= 3
-    from validation.views import named_views
+    from validation.cases.views import named_views
     views = named_views()
     lit = [v for v in im.views if views[v].light is not None]
     assert lit and len(lit) < len(im.views)  # with and without the flashlight

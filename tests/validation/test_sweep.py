@@ -5,8 +5,9 @@ from pathlib import Path
 import pytest
 
 from validation.cli import main
-from validation.errors import InputError
-from validation.sweep import pareto_front, parse_target, parse_vary, tune
+from validation.io.errors import InputError
+from validation.analysis.pareto import pareto_front, tune
+from validation.config.vary import parse_target, parse_vary
 
 ROOT = Path(__file__).resolve().parents[2]
 SUITE = """

@@ -3,8 +3,9 @@ import numpy as np
 import pytest
 
 from realtime_model.off_axis import Screen
-from validation.mitsuba_setup import mi
-from validation.views import eye_at, named_views, sensor_dict
+from validation.gt.variant import mi
+from validation.cases.views import eye_at, named_views
+from validation.gt.sensors import sensor_dict
 
 
 def _hit(sensor, fx, fy):

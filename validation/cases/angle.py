@@ -1,0 +1,175 @@
+"""Angle cases: one material seen from one direction under one environment, as GT and as the real-time model.
+
+:class:`AngleCases` turns a :class:`validation.config.Case` into its results record: the GT of the
+patch (:class:`validation.gt.scene.AngleRender`, through the GT cache), the real-time value at the
+patch centre (:class:`validation.cases.harness.RealtimeHarness`), the errors
+(:mod:`validation.analysis.scoring`), the exact diffuse term, the physical counterpart
+(:mod:`validation.gt.physical`) and the approximation ladder (:mod:`validation.cases.ladder`). It
+holds what is computed once per env map: the precomputation, the exact irradiance, the Monte Carlo
+sampler and the display exposure.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from realtime_model import envmap as _envmap
+from realtime_model.tone_mapping import key_exposure, luminance
+
+from ..analysis.ladder import marginal
+from ..analysis.scoring import Z_RESOLVED, display_record, error_record
+from ..config import Case, Suite
+from ..gt import physical as _phys
+from ..gt.scene import AngleRender, case_seed, decor_bsdf_dict, render_cached
+from ..reference.fresnel import grazing_fresnel_table
+from ..reference.monte_carlo import EnvSampler
+from ..reference.quadrature import exact_irradiance_up
+from .harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx
+from .ladder import case_ladder
+
+#: View zeniths of the report's Fresnel table (Schlick against exact, per material).
+GRAZING_THETAS = (80.0, 85.0, 89.0, 89.9)
+
+
+def gt_request(suite: Suite, case: Case, seed: int, spp: int | None = None, bsdf: dict | None = None) -> AngleRender:
+    """The GT render of ``case`` (the model's ``decor_ggx`` unless ``bsdf``), at the suite's spp unless ``spp``."""
+    m, env = case.material, case.envmap
+    return AngleRender(str(env.file), env.rotation_deg, bsdf or decor_bsdf_dict(m.base_color, m.roughness, m.metallic),
+                       case.theta_deg, case.phi_deg, int(spp or suite.spp), suite.gt_pixels, int(seed),
+                       tuple(env.lights), env.clamp_bad_pixels)
+
+
+def _gt_json(gt, cached: bool) -> dict:
+    return {"rgb": gt.rgb, "stderr": gt.stderr, "luminance": gt.luminance, "stderr_luminance": gt.stderr_luminance,
+            "spp": gt.spp, "pixels": gt.pixels, "seconds": gt.seconds, "seed": gt.seed, "cached": cached}
+
+
+class AngleCases:
+    """Scores the angle cases of a suite (module docstring); ``envmaps`` collects one record per env map seen."""
+
+    def __init__(self, suite: Suite, gt_cache=None):
+        self.suite = suite
+        self.gt_cache = gt_cache
+        self.harness = RealtimeHarness(suite.settings)
+        self.envmaps: list = []
+        self._exact_E: dict = {}
+        self._display_k: dict = {}
+        self._samplers: dict = {}
+
+    @property
+    def with_ldr(self) -> bool:
+        return self.suite.ladder and self.suite.settings.ldr.capture
+
+    def display_exposure(self, env) -> float:
+        """Display exposure k of an env map: its log-average luminance metered to the key."""
+        if env.name not in self._display_k:
+            pre = self.harness.precomputed(env)
+            rgb = np.stack([np.asarray(c, np.float64) for c in pre.env.channels], -1)
+            _, w = _envmap.texel_directions_and_weights(pre.env.width, pre.env.height)
+            self._display_k[env.name] = key_exposure(rgb, np.asarray(w, np.float64),
+                                                     self.suite.settings.display.exposure_ev)
+        return self._display_k[env.name]
+
+    def ensure_env(self, env):
+        """The env map's precomputation, and on first sight its exact irradiance, sampler and record."""
+        pre = self.harness.precomputed(env)
+        if env.name not in self._exact_E:
+            self._exact_E[env.name] = exact_irradiance_up(pre.env)
+            self._samplers = {env.name: EnvSampler.build(pre.env)} if self.suite.ladder else {}
+            info = {"name": env.name, "file": str(env.file), "rotation_deg": env.rotation_deg,
+                    "width": pre.env.width, "height": pre.env.height, "precompute_seconds": pre.seconds,
+                    "display_exposure": self.display_exposure(env)}
+            if self.with_ldr:
+                info["ldr_capture"] = dataclasses.asdict(self.harness.ldr_precomputed(env)[1])
+            self.envmaps.append(info)
+        return pre
+
+    def record(self, case: Case) -> dict:
+        """GT, real-time value and errors of one case, as its results record."""
+        env, m = case.envmap, case.material
+        pre = self.ensure_env(env)
+        s = self.suite.settings
+        seed = case_seed(self.suite.name, *case.key)
+        gt, cached = render_cached(self.gt_cache, gt_request(self.suite, case, seed))
+        rt = self.harness.shade(pre, m, case.theta_deg, case.phi_deg, env.lights)
+        err = error_record(rt.rgb, gt.rgb, gt.stderr_luminance)
+        err["display"] = display_record(rt.rgb, gt.rgb, err["gt_rel_stderr"], self.display_exposure(env),
+                                        s.display.operator, s.display.white)
+        # the diffuse term has an exact reference (it does not depend on the view): its share of the error
+        diffuse_exact = [(1.0 - m.metallic) * c / np.pi * e for c, e in zip(m.base_color, self._exact_E[env.name])]
+        err["sh_diffuse_rel"] = (float(luminance(np.subtract(rt.diffuse, diffuse_exact)) / gt.luminance)
+                                 if gt.luminance > 0 else None)
+        record = {
+            "material": m.name,
+            "material_params": {"base_color": list(m.base_color), "roughness": m.roughness, "metallic": m.metallic},
+            "envmap": env.name, "theta_deg": case.theta_deg, "phi_deg": case.phi_deg,
+            "gt": _gt_json(gt, cached),
+            "rt": {"rgb": rt.rgb, "diffuse": rt.diffuse, "specular": rt.specular, "lights": rt.lights,
+                   "seconds": rt.seconds, "settings": s.as_dict()},
+            "reference": {"diffuse_rgb": diffuse_exact},
+            "error": err,
+        }
+        spec = self.suite.physical_spec(m.name)
+        if spec is not None:
+            record["physical"] = self._physical(case, spec, gt, rt, seed)
+        if self.suite.ladder:
+            rt_ldr = None
+            if self.with_ldr:
+                rt_ldr = self.harness.shade(self.harness.ldr_precomputed(env)[0], m, case.theta_deg, case.phi_deg,
+                                            env.lights)
+            record["ladder"] = case_ladder(pre, self._samplers[env.name], m, case.theta_deg, case.phi_deg, gt,
+                                           diffuse_exact, rt, seed, rt_ldr)
+            self._confirm_exact(case, record["ladder"])
+            record["error"]["marginal"] = marginal(record["ladder"])
+        return record
+
+    def _physical(self, case: Case, spec, gt, rt, seed: int) -> dict:
+        """GT of the physical counterpart (same seed as the model's GT), and the model error against it.
+
+        ``model_error`` is the model under exact lighting (its GT) against physics; ``total_error``
+        the real-time value against physics. z uses the two GTs' standard errors as if independent
+        (they share the seed, so the true noise of the difference is smaller: z is conservative).
+        """
+        m = case.material
+        bsdf = _phys.bsdf_dict(spec, m.base_color, m.roughness, m.metallic)
+        g, cached = render_cached(self.gt_cache, gt_request(self.suite, case, seed, bsdf=bsdf))
+        y = g.luminance
+        se = float(np.hypot(gt.stderr_luminance, g.stderr_luminance))
+        rec = {"bsdf": bsdf["type"], "spec": dataclasses.asdict(spec),
+               "gt": {"rgb": g.rgb, "stderr": g.stderr, "luminance": y, "stderr_luminance": g.stderr_luminance,
+                      "seconds": g.seconds, "cached": cached},
+               "model_error": {"rel": (gt.luminance - y) / y if y > 0 else None,
+                               "z": (gt.luminance - y) / se if se > 0 else None},
+               "total_error": {"rel": (float(luminance(rt.rgb)) - y) / y if y > 0 else None}}
+        eta = k = None
+        if spec.has_conductor:
+            eta, k = _phys.conductor_ior(spec)
+            rec["conductor_rgb"] = {"eta": [float(x) for x in eta], "k": [float(x) for x in k]}
+        rec["fresnel_grazing"] = grazing_fresnel_table([math.cos(math.radians(t)) for t in GRAZING_THETAS],
+                                                       m.base_color, m.metallic, spec.ior, eta, k)
+        return rec
+
+    def _confirm_exact(self, case: Case, ladder: list) -> None:
+        """Re-render the GT of a case whose exact step is beyond Z_RESOLVED, with an independent seed.
+
+        Among hundreds of cases a few |z| > 3 are expected from noise alone (0.27 % each); a convention
+        or estimator bug shows up again in an independent render, noise does not. The second render
+        is recorded beside the first (``exact.confirm``), never in its place.
+        """
+        ex = next((st for st in ladder if st["step"] == "exact"), None)
+        if ex is None or ex.get("z") is None or abs(ex["z"]) <= Z_RESOLVED:
+            return
+        seed = case_seed("confirm", self.suite.name, *case.key)
+        g, _ = render_cached(self.gt_cache, gt_request(self.suite, case, seed))
+        se = float(luminance(ex["stderr"]))
+        ex["confirm"] = {"seed": seed, "gt_luminance": g.luminance, "gt_stderr_luminance": g.stderr_luminance,
+                         "z": (float(luminance(ex["rgb"])) - g.luminance) / float(np.hypot(se, g.stderr_luminance))}
+
+    def cost(self, case: Case) -> dict:
+        """The measured cost of the real-time model on a case's env map: precompute and shading 1 Mpx (ms)."""
+        pre = self.harness.precomputed(case.envmap)
+        pre_ms = precompute_ms(pre)
+        shade = shading_ms_per_mpx(pre, case.material)
+        return {"precompute_ms": float(pre_ms), "shade_ms_per_mpx": shade, "frame_ms": float(pre_ms + shade)}

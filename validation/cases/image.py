@@ -1,0 +1,130 @@
+r"""Image cases: what the person at the table sees, rendered by GT and by the real-time shader.
+
+An image case is a decor (:func:`validation.cases.decor.decor_maps`) covering the table's display, an
+environment (map and lights) and a named view (:mod:`validation.cases.views`: the tracked eye and the
+flashlight). Its scene and both renders are :mod:`validation.gt.image_scene`; its metrics
+:func:`validation.analysis.image_metrics.image_metrics`. ``physical.model_error`` scores the model's
+GT image against the physical counterpart, ``physical.total_error`` the real-time image.
+
+Per-pixel GT noise inflates every metric but the signed mean and the excess
+relMSE. So each image case also renders a second, independent GT and records
+the metrics of GT against GT (``noise_floor``): an error metric is meaningful
+where it stands clear of its noise floor (which holds twice the GT variance).
+
+Beside the EXRs of GT, real-time image, GT noise and physical GT, each case writes the PNGs the report
+shows (display-encoded GT and real-time image, false-colour error), so that a report needs only the
+results directory.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from realtime_model.off_axis import Screen
+from realtime_model.tone_mapping import display_encode, luminance
+
+from ..analysis.image_metrics import image_metrics
+from ..config import EnvmapSpec
+from ..gt.image_scene import ImageRender, render_gt_cached, render_rt
+from ..gt.scene import case_seed
+from ..io.exr import write_exr_rgb
+from ..io.maps import DecorMaps
+from ..io.png import png_bytes
+from .views import View
+
+
+@dataclass(frozen=True)
+class ImageCase:
+    decor: DecorMaps
+    envmap: EnvmapSpec
+    view: View
+
+    @property
+    def key(self) -> tuple:
+        return (self.decor.name, self.envmap.name, self.view.name)
+
+    @property
+    def lights(self) -> tuple:
+        """The env map's lights and the view's flashlight."""
+        return tuple(self.envmap.lights) + ((self.view.light,) if self.view.light is not None else ())
+
+    def render(self, screen: Screen, width_px: int, spp: int, seed: int, conductor: str | None = None) -> ImageRender:
+        """The plain description of its GT render (:class:`validation.gt.image_scene.ImageRender`)."""
+        e = self.envmap
+        return ImageRender(self.decor, str(e.file), e.rotation_deg, self.lights, tuple(self.view.eye), screen,
+                           int(width_px), int(spp), int(seed), False, conductor, e.clamp_bad_pixels)
+
+
+def display_png(rgb: np.ndarray, exposure: float) -> bytes:
+    """8-bit sRGB PNG of a radiance image (Reinhard, the env map's key exposure)."""
+    return png_bytes(np.round(255.0 * display_encode(rgb, exposure)).astype(np.uint8))
+
+
+def error_png(gt: np.ndarray, rt: np.ndarray, limit: float = 0.25) -> bytes:
+    """False colour of the signed relative luminance error, blue -limit ... white 0 ... red +limit."""
+    import matplotlib
+    rel = (luminance(rt) - luminance(gt)) / np.maximum(luminance(gt), 1e-12)
+    rgba = matplotlib.colormaps["RdBu_r"](np.clip(rel / limit * 0.5 + 0.5, 0.0, 1.0))
+    return png_bytes(np.round(255 * rgba[..., :3]).astype(np.uint8))
+
+
+def image_seed(suite_name: str, case: ImageCase) -> int:
+    return case_seed("image", suite_name, *case.key)
+
+
+def _write(out_dir: Path, stem: str, gt, rt, gt_se, exposure: float) -> dict:
+    """The case's EXRs and PNGs under ``out_dir/images``; their paths relative to ``out_dir``."""
+    d = Path(out_dir) / "images"
+    d.mkdir(parents=True, exist_ok=True)
+    files = {}
+    for tag, arr in (("gt", gt), ("rt", rt), ("gt_stderr", np.repeat(gt_se[..., None], 3, -1))):
+        p = d / f"{stem}_{tag}.exr"
+        write_exr_rgb(p, arr)
+        files[tag] = str(p.relative_to(out_dir))
+    for tag, png in (("gt_png", display_png(gt, exposure)), ("rt_png", display_png(rt, exposure)),
+                     ("error_png", error_png(gt, rt))):
+        p = d / f"{stem}_{tag[:-4]}.png"
+        p.write_bytes(png)
+        files[tag] = str(p.relative_to(out_dir))
+    return files
+
+
+def run_image_case(case: ImageCase, screen: Screen, width_px: int, spp: int, seed: int, pre, exposure: float,
+                   out_dir: Path, cache=None, physical: bool = False, conductor: str | None = None) -> dict:
+    """Render both sides, score them, write ``images/<decor>__<env>__<view>_{gt,rt,gt_stderr}.exr`` (and PNGs)."""
+    t0 = time.perf_counter()
+    req = case.render(screen, width_px, spp, seed, conductor)
+    g1, cached = render_gt_cached(cache, req)
+    g2, _ = render_gt_cached(cache, req.with_seed(case_seed("image-noise-floor", seed)))
+    gt, gt_se = g1["gt"], g1["gt_stderr"]
+    t1 = time.perf_counter()
+    rt = render_rt(req, pre)
+    t2 = time.perf_counter()
+    if not (np.all(np.isfinite(gt)) and np.all(np.isfinite(rt))):
+        raise FloatingPointError(f"image case {case.key}: non-finite pixels")
+    stem = "__".join(case.key)
+    files = _write(out_dir, stem, gt, rt, gt_se, exposure)
+    H, W = gt.shape[:2]
+    phys = None
+    if physical:
+        pg = render_gt_cached(cache, req.as_physical())[0]
+        p = Path(out_dir) / "images" / f"{stem}_physical.exr"
+        write_exr_rgb(p, pg["gt"])
+        files["physical"] = str(p.relative_to(out_dir))
+        phys = {"bsdf": "principled + roughconductor" if case.decor.metallic.max() > 0 else "principled",
+                "conductor": conductor,
+                "model_error": image_metrics(pg["gt"], gt, np.hypot(pg["gt_stderr"], gt_se), exposure),
+                "total_error": image_metrics(pg["gt"], rt, pg["gt_stderr"], exposure)}
+    light = case.view.light
+    return {"decor": case.decor.name, "envmap": case.envmap.name, "view": case.view.name,
+            "eye": list(case.view.eye), "light": None if light is None else {
+                "position": list(light.position), "target": list(light.target), "intensity": list(light.intensity),
+                "cutoff_angle": light.cutoff_angle, "beam_width": light.beam_width},
+            "width": W, "height": H, "spp": int(spp), "seed": int(seed), "exposure": float(exposure),
+            "gt_seconds": t1 - t0, "rt_seconds": t2 - t1, "gt_cached": cached,
+            "metrics": image_metrics(gt, rt, gt_se, exposure),
+            "noise_floor": image_metrics(gt, g2["gt"], np.hypot(gt_se, g2["gt_stderr"]), exposure),
+            "physical": phys, "files": files}

@@ -1,0 +1,98 @@
+r"""The approximation ladder of a case: from GT to the full real-time pipeline, one approximation per step.
+
+==============  =================================================================================
+step            value (RGB radiance towards the viewer)
+==============  =================================================================================
+``gt``          Mitsuba 3 GT of the case
+``exact``       exact diffuse (float64 quadrature of the irradiance) + specular by MIS Monte Carlo
+                from the equirect map (:mod:`validation.reference.monte_carlo`); must agree with ``gt``
+``sh_diffuse``  the diffuse term from SH irradiance (order and window as set); specular exact
+``dp_filtered`` specular by filtered importance sampling of the dual-paraboloid mips, without the
+                split sum (:func:`realtime_model.split_sum.specular_filtered_is`)
+``split_sum``   prefiltered radiance (first sum) times the exact directional albedo (second sum)
+``lut_storage`` the second sum from the BRDF LUT as stored (size, precision, G term, filter):
+                the real-time model's value lit by the true HDR map
+``ldr_capture`` the same model lit by the map as the 360-degree LDR camera captures it, boosted back
+                to HDR (:mod:`realtime_model.inverse_tone_mapping`; only with ``ldr.capture``)
+==============  =================================================================================
+
+``rel_error`` of a step is (Y_step - Y_gt)/Y_gt of Rec.709 luminance; the *marginal* error of a
+step is its rel_error minus that of the step before it (:func:`validation.analysis.ladder.marginal`);
+the steps' names are :data:`validation.records.vocabulary.LADDER_STEPS`. Steps a case does not need are left out:
+``sh_diffuse`` for a pure metal (no diffuse lobe).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from realtime_model import pipeline as _pipe
+from realtime_model import split_sum as _ss
+from realtime_model._dr import Array3f
+from realtime_model.microfacet import base_color_to_F0
+from realtime_model.tone_mapping import luminance
+
+from ..reference.monte_carlo import EnvSampler, specular_mc
+from ..reference.quadrature import specular_albedo_quadrature
+#: The exact step's Monte Carlo error is driven below this fraction of the GT standard error.
+MC_NOISE_FRACTION = 0.5
+#: Bounds on the Monte Carlo sample pairs of the exact step.
+MC_MIN_PAIRS, MC_MAX_PAIRS = 1 << 20, 1 << 22
+
+
+def _rgb(v) -> np.ndarray:
+    return np.array([float(np.asarray(v[k])[0]) for k in range(3)])
+
+
+def exact_specular(sampler: EnvSampler, wo, material: _pipe.Material, gt_stderr_luminance: float, seed: int):
+    """MIS Monte Carlo specular with noise below :data:`MC_NOISE_FRACTION` of the GT's (within the bounds)."""
+    pairs = MC_MIN_PAIRS
+    while True:
+        mean, se = specular_mc(sampler, wo, material.base_color, material.roughness, material.metallic, pairs, seed)
+        if float(luminance(se)) <= MC_NOISE_FRACTION * gt_stderr_luminance or pairs >= MC_MAX_PAIRS:
+            return mean, se, pairs
+        pairs = min(pairs * 4, MC_MAX_PAIRS)
+
+
+def case_ladder(pre: _pipe.Precomputed, sampler: EnvSampler, material: _pipe.Material, theta_deg: float,
+                phi_deg: float, gt, diffuse_exact, rt, seed: int = 0, rt_ldr=None) -> list:
+    """The ladder records ``{step, rgb, rel_error}`` (plus ``stderr``, ``z`` for ``exact``) of one case.
+
+    ``rt_ldr`` is the real-time result lit by the LDR-captured map (the ``ldr_capture`` step), or None.
+    """
+    s = pre.settings
+    wo = _pipe.view_direction(theta_deg, phi_deg)
+    wo_d = Array3f(*[float(x) for x in wo])
+    m, r = material.metallic, material.roughness
+    c = np.asarray(material.base_color, float)
+    spec_exact, spec_se, pairs = exact_specular(sampler, wo, material, gt.stderr_luminance, seed)
+    # punctual lights are analytic in the model: exact at the patch centre, the same in every step
+    lights = np.asarray(rt.lights, float)
+    diffuse_exact = np.asarray(diffuse_exact, float) + lights
+    rt_diffuse = np.asarray(rt.diffuse, float) + lights
+    sp = s.specular
+    fis = _rgb(_ss.specular_filtered_is(pre.dp, wo_d, material.base_color, r, m, sp.samples, sp.lod_bias,
+                                        sp.sequence, sp.lod_formula))
+    R = Array3f(-float(wo[0]), -float(wo[1]), float(wo[2]))
+    first = _rgb(_ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula))
+    F0 = base_color_to_F0(c, m)
+    albedo = specular_albedo_quadrature(float(wo[2]), r, F0)
+    values = [("gt", np.asarray(gt.rgb, float)), ("exact", diffuse_exact + spec_exact)]
+    if m < 1.0:
+        values.append(("sh_diffuse", rt_diffuse + spec_exact))
+    values += [("dp_filtered", rt_diffuse + fis), ("split_sum", rt_diffuse + first * albedo),
+               ("lut_storage", np.asarray(rt.rgb, float))]
+    if rt_ldr is not None:
+        values.append(("ldr_capture", np.asarray(rt_ldr.rgb, float)))
+    y_gt = float(gt.luminance)
+    out = []
+    for name, rgb in values:
+        rec = {"step": name, "rgb": [float(x) for x in rgb],
+               "rel_error": (float(luminance(rgb)) - y_gt) / y_gt if y_gt > 0 else None}
+        if name == "exact":
+            # luminance of the channel errors: an upper bound of the luminance's error (triangle inequality)
+            se_y = float(luminance(spec_se))
+            rec["stderr"] = [float(x) for x in spec_se]
+            rec["pairs"] = int(pairs)
+            rec["z"] = (float(luminance(rgb)) - y_gt) / float(np.hypot(se_y, gt.stderr_luminance))
+        out.append(rec)
+    return out

@@ -1,0 +1,67 @@
+"""The ``decorval`` command: one module per sub-command (``add_parser`` and ``main``), like asv's ``commands/``.
+
+Sub-commands::
+
+    decorval run SUITE.toml --out DIR [--set KEY=VALUE ...] [--gt-cache DIR | --no-gt-cache]
+                                           run a suite: DIR/results.json and DIR/report.html
+    decorval report RESULTS.json [--out]   rebuild the HTML report from a results file
+    decorval sh ENVMAP.exr [--json]        order-3 SH coefficients of an env map
+    decorval sweep SUITE.toml --vary KEY=V1,V2 [--vary ...] --out DIR
+                                           error vs measured cost of every combination; Pareto plot
+    decorval tune SUITE.toml --target 'p95_rel_error<=0.02' --vary ... --out DIR
+                                           the cheapest combination meeting the target
+    decorval decompose SUITE.toml --material M --envmap E --theta T [--phi P] [--json]
+                                           the approximation ladder of one case
+    decorval bench [--sizes 1024x512,...] [--backend llvm|cuda] --out DIR
+                                           precompute stages and forward pass timed (seed's Table 1)
+
+Bad input (a suite key, a missing file, an unusable libLLVM) ends with one
+line on stderr and exit status 2: each sub-command imports what it needs when it runs, inside
+:func:`main`'s error handling, so that nothing fails before it can be reported.
+
+May import every layer: :mod:`validation.run`, :mod:`validation.report`, :mod:`validation.bench` and
+what they build on.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from realtime_model import BackendError  # no drjit import: safe before the libLLVM check
+
+from ..io.errors import InputError
+from . import bench, decompose, report, run, sh, sweep
+
+EXIT_BAD_INPUT = 2
+#: One module per sub-command, each with ``add_parser(sub)`` and ``main(args)``.
+COMMANDS = (run, report, sh, sweep, bench, decompose)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="decorval", description="Validate real-time IBL of decor against Mitsuba 3 GT.")
+    sub = p.add_subparsers(dest="command", required=True)
+    for cmd in COMMANDS:
+        cmd.add_parser(sub)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("decorval: interrupted; finished cases are in results.json", file=sys.stderr)
+        return 130
+    except (InputError, BackendError) as exc:
+        print(f"decorval: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception as exc:
+        from ..run.runner import NonFiniteResults
+        if not isinstance(exc, NonFiniteResults):
+            raise
+        print(f"decorval: error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

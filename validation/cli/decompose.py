@@ -1,0 +1,53 @@
+"""``decorval decompose SUITE.toml --material M --envmap E --theta T``: the approximation ladder of one case."""
+from __future__ import annotations
+
+import json
+
+from ..io.errors import InputError
+from .common import add_gt_cache_args, add_set_arg, gt_cache
+
+
+def add_parser(sub) -> None:
+    dc = sub.add_parser("decompose", help="the approximation ladder of one case")
+    dc.add_argument("suite", help="suite TOML file (materials, env maps, settings)")
+    dc.add_argument("--material", required=True)
+    dc.add_argument("--envmap", required=True)
+    dc.add_argument("--theta", type=float, required=True, help="view zenith angle, degrees")
+    dc.add_argument("--phi", type=float, default=0.0, help="view azimuth, degrees")
+    dc.add_argument("--json", action="store_true")
+    add_set_arg(dc)
+    add_gt_cache_args(dc)
+    dc.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from ..config import Case, load_suite
+    from ..config.vary import apply_sets
+    suite = apply_sets(load_suite(args.suite), args.set)
+    mats = {m.name: m for m in suite.materials}
+    envs = {e.name: e for e in suite.envmaps}
+    if args.material not in mats:
+        raise InputError(f"{args.suite}: --material {args.material!r}: not in the suite (has: {', '.join(mats)})")
+    if args.envmap not in envs:
+        raise InputError(f"{args.suite}: --envmap {args.envmap!r}: not in the suite (has: {', '.join(envs)})")
+    if not 0.0 <= args.theta < 90.0:
+        raise InputError(f"--theta {args.theta}: must be in [0, 90)")
+    import dataclasses
+
+    from ..analysis.ladder import marginal
+    from ..cases.angle import AngleCases
+    from ..records.vocabulary import LADDER_CAUSES
+    one = dataclasses.replace(suite, ladder=True)
+    rec = AngleCases(one, gt_cache(args)).record(Case(mats[args.material], envs[args.envmap], args.theta, args.phi))
+    if args.json:
+        print(json.dumps({k: rec[k] for k in ("material", "envmap", "theta_deg", "phi_deg", "ladder")}))
+        return 0
+    print(f"# {args.material} under {args.envmap}, theta={args.theta:g} phi={args.phi:g} "
+          f"(GT {suite.spp} spp; errors relative to GT luminance)")
+    d = marginal(rec["ladder"])
+    for s in rec["ladder"]:
+        step = s["step"]
+        extra = f"  z vs GT {s['z']:+.2f}" if step == "exact" else ""
+        cause = f"  {100 * d[step]:+8.2f}%  {LADDER_CAUSES[step]}" if step in d else ""
+        print(f"{step:12s} rel {100 * s['rel_error']:+8.2f}%{cause}{extra}")
+    return 0

@@ -1,0 +1,58 @@
+"""``decorval sweep`` and ``decorval tune``: error against measured cost of every ``--vary`` combination,
+and the cheapest combination that meets ``--target``."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from .common import add_gt_cache_args, add_set_arg, cache_line, gt_cache
+
+
+def add_parser(sub) -> None:
+    for name, helptext in (("sweep", "error and measured cost of every combination of --vary settings"),
+                           ("tune", "the cheapest --vary combination that meets --target")):
+        sw = sub.add_parser(name, help=helptext)
+        sw.add_argument("suite")
+        sw.add_argument("--vary", action="append", required=True, metavar="KEY=V1,V2,...",
+                        help="a setting and its values, e.g. specular.samples=8,16,32 (repeatable)")
+        sw.add_argument("--out", required=True)
+        add_set_arg(sw)
+        sw.add_argument("--quiet", action="store_true")
+        if name == "tune":
+            sw.add_argument("--target", required=True, help="e.g. 'p95_rel_error<=0.02'")
+        add_gt_cache_args(sw)
+        sw.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from ..config import load_suite
+    from ..config.vary import apply_sets, parse_target, parse_vary
+    suite = apply_sets(load_suite(args.suite), args.set)
+    vary = parse_vary(args.vary)
+    target = parse_target(args.target) if getattr(args, "target", None) else None
+    from ..analysis.pareto import tune
+    from ..report import build_sweep_report
+    from ..run.sweep import run_sweep
+    out = Path(args.out)
+    cache = gt_cache(args)
+    data = run_sweep(suite, vary, out, progress=None if args.quiet else sys.stderr, gt_cache=cache)
+    cache_line(cache)
+    chosen = tune(data, *target) if target else None
+    rep = build_sweep_report(data, out / "sweep.html", chosen)
+    print(f"decorval: wrote {out / 'sweep.json'} and {rep}", file=sys.stderr)
+    if target is None:
+        return 0
+    metric, limit = target
+    if chosen is None:
+        best = min(data["points"], key=lambda p: p[metric])
+        print(f"decorval: no setting meets {metric} <= {limit:g} (best: {best[metric]:.4g} with {best['settings']})",
+              file=sys.stderr)
+        return 1
+    sets = " ".join(f"--set {k}={v}" for k, v in chosen["settings"].items())
+    print(json.dumps({"settings": chosen["settings"], "set_args": sets,
+                      **{k: chosen[k] for k in ("mean_rel_error", "p95_rel_error", "max_rel_error",
+                                                "precompute_ms", "shade_ms_per_mpx", "frame_ms")}}))
+    print(f"decorval: cheapest setting with {metric} <= {limit:g}: {sets} "
+          f"({metric} {chosen[metric]:.4g}, frame {chosen['frame_ms']:.0f} ms)", file=sys.stderr)
+    return 0

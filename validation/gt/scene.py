@@ -1,0 +1,200 @@
+r"""Ground truth: Mitsuba 3 renders of one angle case, reduced to a mean radiance and its standard error.
+
+Scene of an angle case (world Z up, see ``docs/conventions.md``):
+
+- the decor: a 20 x 20 ``rectangle`` in the plane z = 0, normal +Z, with the
+  ``decor_ggx`` BSDF (:mod:`validation.gt.decor_ggx`) or any Mitsuba BSDF dict;
+- the room: Mitsuba's ``envmap`` with
+  ``to_world = rotate_z(rotation_deg) @ rotate([1, 0, 0], 90)``;
+- the eye: an ``orthographic`` camera looking at the origin from the view
+  direction :math:`\omega_o(\theta_o, \phi_o)`, imaging a small patch with a
+  ``pixels x pixels`` film, ``box`` reconstruction filter and the
+  ``independent`` sampler;
+- the integrator: ``direct`` (emitter + BSDF sampling with MIS). For a lone
+  convex plane under distant light this is exact: no light path has more than
+  one bounce.
+
+Because the material is uniform and the light distant, every pixel has the
+same expectation, and with a box filter and independent sampling the pixels
+are independent estimates of it. The GT is their mean,
+
+.. math:: \hat L = \frac1P\sum_p L_p, \qquad \mathrm{SE}(\hat L) = \frac{s_L}{\sqrt P}
+
+with :math:`s_L` the sample standard deviation over the P pixels, per
+channel and for the Rec.709 luminance.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from realtime_model.pipeline import view_direction
+from realtime_model.tone_mapping import luminance
+
+from ..io.files import file_digest
+from .cache import through
+from .variant import load, mi
+
+#: Film side of a GT render, in pixels: P = GT_PIXELS**2 independent estimates.
+GT_PIXELS = 32
+#: Half-size of the imaged patch, in scene units (the plane is 20 x 20).
+PATCH_HALF_SIZE = 0.01
+
+
+@dataclass
+class GTResult:
+    """Mean radiance of an angle case with its standard error."""
+
+    rgb: list
+    stderr: list
+    luminance: float
+    stderr_luminance: float
+    spp: int
+    pixels: int
+    seconds: float
+    seed: int
+
+
+_BITMAPS: dict = {}
+
+
+def env_bitmap(path, clamp_bad_pixels: bool = False) -> "mi.Bitmap":
+    """The env map as decorval reads it (:func:`validation.io.exr.read_envmap`), as a Mitsuba Bitmap (cached)."""
+    key = (str(path), bool(clamp_bad_pixels))
+    if key not in _BITMAPS:
+        from ..io.exr import read_envmap
+        if len(_BITMAPS) > 8:
+            _BITMAPS.clear()
+        _BITMAPS[key] = mi.Bitmap(read_envmap(path, clamp_bad_pixels))
+    return _BITMAPS[key]
+
+
+def envmap_dict(path: str, rotation_deg: float = 0.0, clamp_bad_pixels: bool = False) -> dict:
+    """Mitsuba ``envmap`` emitter placed by the project's convention, fed the same array as the real-time side."""
+    T = mi.ScalarTransform4f
+    return {"type": "envmap", "bitmap": env_bitmap(path, clamp_bad_pixels),
+            "to_world": T().rotate([0, 0, 1], rotation_deg) @ T().rotate([1, 0, 0], 90)}
+
+
+def decor_bsdf_dict(base_color, roughness, metallic) -> dict:
+    """The model's material as a ``decor_ggx`` BSDF dict."""
+    return {"type": "decor_ggx", "base_color": {"type": "rgb", "value": [float(c) for c in base_color]},
+            "roughness": float(roughness), "metallic": float(metallic)}
+
+
+def sensor_dict(theta_deg: float, phi_deg: float, spp: int, pixels: int = GT_PIXELS, seed: int = 0) -> dict:
+    """Orthographic camera on a small patch around the origin, seen from (theta, phi)."""
+    if not 0.0 <= theta_deg < 90.0:
+        raise ValueError(f"theta_deg must be in [0, 90), got {theta_deg}")
+    T = mi.ScalarTransform4f
+    d = view_direction(theta_deg, phi_deg)
+    origin = [4.0 * float(x) for x in d]
+    up = [0.0, 0.0, 1.0] if theta_deg > 1.0 else [-math.cos(math.radians(phi_deg)), -math.sin(math.radians(phi_deg)), 0.0]
+    return {
+        "type": "orthographic",
+        "to_world": T().look_at(origin=origin, target=[0, 0, 0], up=up) @ T().scale([PATCH_HALF_SIZE, PATCH_HALF_SIZE, 1.0]),
+        "film": {"type": "hdrfilm", "width": pixels, "height": pixels, "rfilter": {"type": "box"},
+                 "pixel_format": "rgb", "component_format": "float32"},
+        "sampler": {"type": "independent", "sample_count": int(spp), "seed": int(seed)},
+    }
+
+
+def case_seed(*key) -> int:
+    """Deterministic 31-bit seed of a case, from its identifying values."""
+    h = hashlib.sha256(repr(key).encode()).digest()
+    return int.from_bytes(h[:4], "little") & 0x7FFFFFFF
+
+
+def light_dict(light) -> dict:
+    """Mitsuba ``point`` or ``spot`` emitter of a :mod:`realtime_model.lights` light."""
+    from realtime_model.lights import SpotLight
+    T = mi.ScalarTransform4f
+    I = {"type": "rgb", "value": [float(x) for x in light.intensity]}
+    if isinstance(light, SpotLight):
+        d = {"type": "spot", "intensity": I, "cutoff_angle": float(light.cutoff_angle),
+             "to_world": T().look_at(origin=[float(x) for x in light.position],
+                                     target=[float(x) for x in light.target],
+                                     up=[0, 1, 0] if abs(light.position[0] - light.target[0]) +
+                                     abs(light.position[1] - light.target[1]) < 1e-9 else [0, 0, 1])}
+        if light.beam_width is not None:
+            d["beam_width"] = float(light.beam_width)
+        return d
+    return {"type": "point", "position": [float(x) for x in light.position], "intensity": I}
+
+
+def scene_dict(emitter: dict, bsdf: dict, theta_deg: float, phi_deg: float, spp: int,
+               pixels: int = GT_PIXELS, seed: int = 0, lights=()) -> dict:
+    T = mi.ScalarTransform4f
+    scene = {
+        "type": "scene",
+        "integrator": {"type": "direct"},
+        "sensor": sensor_dict(theta_deg, phi_deg, spp, pixels, seed),
+        "emitter": emitter,
+        "decor": {"type": "rectangle", "to_world": T().scale([10.0, 10.0, 1.0]), "bsdf": bsdf},
+    }
+    for i, light in enumerate(lights):
+        scene[f"light_{i}"] = light_dict(light)
+    return scene
+
+
+def reduce_image(img: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """(mean RGB, SE RGB, mean Y, SE Y) over the pixels of an (H, W, 3) image."""
+    px = img.reshape(-1, 3).astype(np.float64)
+    P = px.shape[0]
+    y = luminance(px)
+    return (px.mean(axis=0), px.std(axis=0, ddof=1) / math.sqrt(P),
+            float(y.mean()), float(y.std(ddof=1) / math.sqrt(P)))
+
+
+def render_case(emitter: dict, bsdf: dict, theta_deg: float, phi_deg: float, spp: int,
+                pixels: int = GT_PIXELS, seed: int = 0, lights=()) -> GTResult:
+    """Render one angle case (env map plus optional punctual ``lights``) and reduce it (module docstring)."""
+    t0 = time.perf_counter()
+    scene = load(scene_dict(emitter, bsdf, theta_deg, phi_deg, spp, pixels, seed, lights))
+    img = np.array(mi.render(scene, spp=int(spp), seed=int(seed)))
+    if not np.all(np.isfinite(img)):
+        raise FloatingPointError(f"GT render has non-finite pixels at theta={theta_deg}, phi={phi_deg}")
+    mean, se, y, se_y = reduce_image(img)
+    return GTResult([float(v) for v in mean], [float(v) for v in se], y, se_y, int(spp), pixels * pixels,
+                    time.perf_counter() - t0, int(seed))
+
+
+@dataclass(frozen=True)
+class AngleRender:
+    """Everything that determines the GT of an angle case, as plain data (cached by content, shippable).
+
+    ``envmap`` is the map's file (its bytes are keyed, not its path); ``bsdf`` a Mitsuba BSDF dict of
+    plain values (:func:`decor_bsdf_dict`, :func:`validation.gt.physical.bsdf_dict`).
+    """
+
+    envmap: str
+    rotation_deg: float
+    bsdf: dict
+    theta_deg: float
+    phi_deg: float
+    spp: int
+    pixels: int
+    seed: int
+    lights: tuple = ()
+    clamp_bad_pixels: bool = field(default=False)
+
+    def key_doc(self) -> dict:
+        """The cache document of this render (:func:`validation.gt.cache.through`)."""
+        return {"kind": "angle", "envmap": file_digest(self.envmap), "rotation_deg": float(self.rotation_deg),
+                "clamp_bad_pixels": bool(self.clamp_bad_pixels), "bsdf": self.bsdf,
+                "theta_deg": float(self.theta_deg), "phi_deg": float(self.phi_deg), "spp": int(self.spp),
+                "pixels": int(self.pixels), "seed": int(self.seed), "lights": list(self.lights)}
+
+    def render(self) -> GTResult:
+        """Render it (:func:`render_case`)."""
+        return render_case(envmap_dict(self.envmap, self.rotation_deg, self.clamp_bad_pixels), self.bsdf,
+                           self.theta_deg, self.phi_deg, self.spp, self.pixels, self.seed, self.lights)
+
+
+def render_cached(cache, req: AngleRender):
+    """``req`` rendered through the GT cache ``cache`` (None: always render); ``(GTResult, cached)``."""
+    return through(cache, req.key_doc(), req.render, GTResult)

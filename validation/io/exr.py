@@ -1,0 +1,125 @@
+"""Reading and writing linear RGB EXR images (OpenEXR), as ``(H, W, 3)`` float32 arrays.
+
+decorval's radiance is linear Rec.709 / sRGB primaries with a D65 white. An EXR whose header
+declares other ``chromaticities`` is converted on reading with a Bradford chromatic adaptation
+(colour-science's ``matrix_RGB_to_RGB``). The GT gets the very same array (as a Mitsuba
+``Bitmap``), so both sides light the decor with identical numbers; Mitsuba's own EXR reader
+would convert without chromatic adaptation (``city.exr`` declares the sRGB primaries adapted to
+D50, which that reading turns into a +17 % red, -28 % blue cast).
+"""
+from __future__ import annotations
+
+import numpy as np
+import OpenEXR
+
+from .errors import InputError
+
+#: Smallest env map accepted (columns x rows).
+MIN_ENVMAP = (8, 4)
+
+
+def _open_exr(path):
+    from pathlib import Path
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{path}: no such file")
+    if p.stat().st_size == 0:
+        raise InputError(f"{path}: empty file (expected an OpenEXR image)")
+    with open(p, "rb") as fh:
+        magic = fh.read(4)
+    if magic != b"\x76\x2f\x31\x01":
+        raise InputError(f"{path}: not an OpenEXR file (no EXR magic number)")
+    try:
+        return OpenEXR.File(str(path))
+    except Exception as exc:  # OpenEXR raises a bare Exception for unreadable files
+        raise InputError(f"{path}: not a readable OpenEXR file, truncated or damaged "
+                         f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+
+
+def read_exr_rgb(path) -> np.ndarray:
+    """Linear RGB of an EXR file, ``(H, W, 3)`` float32; raises ``InputError`` with one line on failure.
+
+    The file must hold exactly the channels R, G, B (or one interleaved RGB channel).
+    """
+    f = _open_exr(path)
+    try:
+        ch = f.channels()
+        chroma = f.header().get("chromaticities")
+        names = sorted(ch)
+        if names == ["RGB"]:
+            rgb = np.asarray(ch["RGB"].pixels)
+        elif names == ["B", "G", "R"]:
+            rgb = np.stack([np.asarray(ch[k].pixels) for k in "RGB"], axis=-1)
+        else:
+            raise InputError(f"{path}: channels {', '.join(names)}: expected exactly R, G, B (linear radiance; "
+                             f"no alpha, luminance-only or renamed channels)")
+    except InputError:
+        raise
+    except Exception as exc:
+        raise InputError(f"{path}: not a readable OpenEXR file, truncated or damaged ({exc})") from None
+    rgb = np.asarray(rgb, dtype=np.float64)
+    if chroma is not None:
+        M = to_rec709_matrix(chroma)
+        if not np.allclose(M, np.eye(3), atol=1e-6):
+            rgb = rgb @ M.T
+    return np.ascontiguousarray(rgb, dtype=np.float32)
+
+
+def to_rec709_matrix(chromaticities) -> np.ndarray:
+    """3x3 matrix from RGB with the given (rx, ry, gx, gy, bx, by, wx, wy) to Rec.709/D65 (Bradford)."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import colour
+        c = np.asarray(chromaticities, dtype=np.float64)
+        src = colour.RGB_Colourspace("exr", c[:6].reshape(3, 2), c[6:8])
+        return np.asarray(colour.matrix_RGB_to_RGB(src, colour.RGB_COLOURSPACES["sRGB"],
+                                                   chromatic_adaptation_transform="Bradford"))
+
+
+def write_exr_rgb(path, rgb: np.ndarray) -> None:
+    """Write ``(H, W, 3)`` linear RGB as a float32 EXR."""
+    rgb = np.ascontiguousarray(rgb, dtype=np.float32)
+    with OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage},
+                      {"RGB": rgb}) as f:
+        f.write(str(path))
+
+
+def read_envmap(path, clamp_bad_pixels: bool = False) -> np.ndarray:
+    """An environment map: :func:`read_exr_rgb` plus the checks of an equirect radiance map.
+
+    Refused, with one line naming the file: fewer than 8 x 4 texels; width not twice the height;
+    NaN, infinite or negative pixels (with their count and the first one's row and column), unless
+    ``clamp_bad_pixels`` (a suite's ``envmaps[i].clamp_bad_pixels = true``, ``decorval sh
+    --clamp-bad-pixels``) -- then NaN and negative values become 0 and +inf the largest finite value
+    of the map.
+    """
+    rgb = read_exr_rgb(path)
+    H, W = rgb.shape[:2]
+    if W < MIN_ENVMAP[0] or H < MIN_ENVMAP[1]:
+        raise InputError(f"{path}: {W}x{H} texels: an env map needs at least {MIN_ENVMAP[0]}x{MIN_ENVMAP[1]}")
+    if W != 2 * H:
+        raise InputError(f"{path}: {W}x{H} texels: an equirectangular env map is twice as wide as high (2:1)")
+    bad = ~np.isfinite(rgb) | (rgb < 0)
+    if bad.any():
+        n = int(bad.any(axis=-1).sum())
+        r, c = (int(x) for x in np.argwhere(bad.any(axis=-1))[0])
+        v = rgb[r, c]
+        if not clamp_bad_pixels:
+            raise InputError(f"{path}: {n} pixels are NaN, infinite or negative (first at row {r}, column {c}: "
+                             f"{v.tolist()}); radiance must be finite and >= 0 (or set clamp_bad_pixels = true)")
+        finite = rgb[np.isfinite(rgb)]
+        top = float(finite.max()) if finite.size else 0.0
+        rgb = np.where(np.isnan(rgb) | (rgb < 0), 0.0, np.where(np.isposinf(rgb), top, rgb)).astype(np.float32)
+    return rgb
+
+
+def read_exr_any(path) -> np.ndarray:
+    """An EXR map as float32: ``(H, W)`` for one channel (Y, or any single one), ``(H, W, 3)`` for RGB."""
+    f = _open_exr(path)
+    ch = f.channels()
+    if sorted(ch) in (["RGB"], ["B", "G", "R"]):
+        return read_exr_rgb(path)
+    if len(ch) == 1:
+        return np.ascontiguousarray(np.asarray(next(iter(ch.values())).pixels), dtype=np.float32)
+    raise InputError(f"{path}: channels {', '.join(sorted(ch))}: a map needs one channel or R, G, B")

@@ -1,0 +1,121 @@
+"""Strict JSON, atomic writes, append-only journals and content digests.
+
+- :func:`write_json` writes strict JSON (NaN and infinity become ``null``) atomically: a temporary
+  file in the same folder, renamed into place, so a reader never sees half a file;
+- :func:`append_jsonl` appends one record as a line (a killed run loses at most the line being
+  written, which :func:`read_jsonl` skips);
+- :func:`file_digest` and :func:`source_digest` are the SHA-256 of a file's bytes and of a set of
+  source files: what the GT cache and the resume signature key on.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+
+def clean(obj):
+    """``obj`` with every NaN or infinite float replaced by None, so that its JSON is strict."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [clean(v) for v in obj]
+    return obj
+
+
+def non_finite_paths(obj, prefix: str = "") -> list:
+    """Paths (``cases[3].error.z``) of every NaN or infinite float in ``obj``; None (undefined) is not one."""
+    out = []
+    if isinstance(obj, float):
+        if not math.isfinite(obj):
+            out.append(prefix)
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            out += non_finite_paths(v, f"{prefix}.{k}" if prefix else str(k))
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            out += non_finite_paths(v, f"{prefix}[{i}]")
+    return out
+
+
+def atomic_write(path, data: bytes, mode: int = 0o644) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=".tmp-")
+    try:
+        os.chmod(tmp, mode)
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json(path, data) -> None:
+    """Atomically write ``data`` as strict, indented JSON to ``path``."""
+    atomic_write(path, (json.dumps(clean(data), indent=1, allow_nan=False) + "\n").encode())
+
+
+def append_jsonl(path, record) -> None:
+    """Append one record as a line of strict JSON to the journal ``path``."""
+    with open(path, "a") as fh:
+        fh.write(json.dumps(clean(record), allow_nan=False) + "\n")
+
+
+def read_jsonl(path) -> list:
+    """The records of a journal; a line that does not parse (the one being written when a run was killed)
+    is skipped."""
+    out = []
+    for line in Path(path).read_text().splitlines():
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            continue
+    return out
+
+
+_FILE_DIGESTS: dict = {}
+
+
+def file_digest(path) -> str:
+    """SHA-256 of a file's bytes (memoised by path, size and mtime)."""
+    p = Path(path)
+    st = p.stat()
+    k = (str(p.resolve()), st.st_size, st.st_mtime_ns)
+    if k not in _FILE_DIGESTS:
+        h = hashlib.sha256()
+        with open(p, "rb") as f:
+            for chunk in iter(lambda: f.read(1 << 20), b""):
+                h.update(chunk)
+        _FILE_DIGESTS[k] = h.hexdigest()
+    return _FILE_DIGESTS[k]
+
+
+#: The folder that holds the ``validation`` and ``realtime_model`` packages.
+SOURCE_ROOT = Path(__file__).resolve().parents[2]
+
+
+def source_files(*targets: str) -> list:
+    """The ``.py`` files of ``targets`` (paths relative to :data:`SOURCE_ROOT`: a package folder, searched
+    recursively, or one module file), sorted."""
+    out = set()
+    for t in targets:
+        p = SOURCE_ROOT / t
+        out.update(p.rglob("*.py") if p.is_dir() else [p])
+    return sorted(out)
+
+
+def source_digest(*targets: str) -> str:
+    """SHA-256 over the relative names and bytes of the source files of ``targets`` (:func:`source_files`)."""
+    h = hashlib.sha256()
+    for f in source_files(*targets):
+        h.update(str(f.relative_to(SOURCE_ROOT)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()

@@ -1,0 +1,122 @@
+r"""Decor map folders: base colour, roughness, metallic and structure (height or normal map) as arrays.
+
+A :class:`DecorMaps` holds one texture repeat of a decor:
+
+- ``base_color``: (H, W, 3) *linear* Rec.709 (files: sRGB-encoded PNG, or linear EXR);
+- ``roughness``, ``metallic``: (H, W) linear in [0, 1];
+- ``normal``: (H, W, 3) unit tangent-space normals (+Z out of the surface, +X along the
+  texture's u, +Y along v), from a normal map or derived from a height map:
+  with heights :math:`h` in metres and texel pitches :math:`\Delta_u, \Delta_v`
+  (repeat size / resolution), :math:`n \propto (-\partial h/\partial u, -\partial h/\partial v, 1)`
+  by central differences, periodic across the repeat.
+
+``repeat_m`` is the physical size (metres) of one repeat; the decor tiles the
+table with it. Row 0 of a map is the texture's v = 0 edge.
+
+User maps (:func:`load_maps`): a folder with ``base_color.png|exr``,
+``roughness.png|exr``, ``metallic.png|exr`` (each optional when the suite
+gives a uniform value) and either ``normal.png|exr`` (tangent space,
+encoded as (n + 1)/2) or ``height.png|exr`` with the suite's ``height_scale_m``
+(metres per unit of the map). All maps of a folder must have the same size.
+The procedural decors are made in :mod:`validation.cases.decor`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from realtime_model.tone_mapping import srgb_decode
+
+
+@dataclass(frozen=True)
+class DecorMaps:
+    name: str
+    base_color: np.ndarray
+    roughness: np.ndarray
+    metallic: np.ndarray
+    normal: np.ndarray
+    repeat_m: tuple
+
+    @property
+    def shape(self) -> tuple:
+        return self.roughness.shape
+
+
+def normals_from_height(height_m: np.ndarray, repeat_m) -> np.ndarray:
+    """Unit tangent-space normals of a periodic height field (metres), by central differences."""
+    h = np.asarray(height_m, np.float64)
+    H, W = h.shape
+    du, dv = repeat_m[0] / W, repeat_m[1] / H
+    dh_du = (np.roll(h, -1, axis=1) - np.roll(h, 1, axis=1)) / (2 * du)
+    dh_dv = (np.roll(h, -1, axis=0) - np.roll(h, 1, axis=0)) / (2 * dv)
+    n = np.stack([-dh_du, -dh_dv, np.ones_like(h)], -1)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def _read(path: Path) -> np.ndarray:
+    """A map file as float32 in [0, 1] (PNG: 8 or 16 bit) or as stored (EXR)."""
+    if path.suffix.lower() == ".exr":
+        from .exr import read_exr_any
+        return read_exr_any(path)
+    from PIL import Image
+    with Image.open(path) as im:
+        a = np.asarray(im)
+    scale = 65535.0 if a.dtype == np.uint16 else 255.0
+    return a.astype(np.float32) / scale
+
+
+def load_maps(folder, name: str, repeat_m, uniform: dict, height_scale_m: float | None = None) -> DecorMaps:
+    """Maps from ``folder`` (module docstring); ``uniform`` gives values for absent maps
+    (``base_color``, ``roughness``, ``metallic``). Raises ValueError naming the file."""
+    folder = Path(folder)
+
+    def find(stem):
+        for ext in (".png", ".exr"):
+            if (folder / (stem + ext)).is_file():
+                return folder / (stem + ext)
+        return None
+    found = {k: find(k) for k in ("base_color", "roughness", "metallic", "normal", "height")}
+    shapes = {}
+    arrays = {}
+    for k, p in found.items():
+        if p is None:
+            continue
+        a = _read(p)
+        arrays[k] = a
+        shapes[k] = a.shape[:2]
+    if not shapes:
+        raise ValueError(f"{folder}: no maps (base_color, roughness, metallic, normal or height .png/.exr)")
+    if len(set(shapes.values())) > 1:
+        raise ValueError(f"{folder}: maps of different sizes: "
+                         + ", ".join(f"{found[k].name} {s[1]}x{s[0]}" for k, s in shapes.items()))
+    H, W = next(iter(shapes.values()))
+
+    def scalar(k):
+        if k in arrays:
+            a = arrays[k]
+            return a if a.ndim == 2 else a[..., 0]
+        if k not in uniform:
+            raise ValueError(f"{folder}: no {k} map and no uniform {k} in the suite")
+        return np.full((H, W), float(uniform[k]), np.float32)
+    if "base_color" in arrays:
+        a = arrays["base_color"]
+        a = np.repeat(a[..., None], 3, -1) if a.ndim == 2 else a[..., :3]
+        c = srgb_decode(a) if found["base_color"].suffix.lower() == ".png" else a
+    elif "base_color" in uniform:
+        c = np.broadcast_to(np.asarray(uniform["base_color"], np.float32), (H, W, 3))
+    else:
+        raise ValueError(f"{folder}: no base_color map and no uniform base_color in the suite")
+    if "normal" in arrays:
+        n = arrays["normal"][..., :3] * 2.0 - 1.0
+        n = n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
+    elif "height" in arrays:
+        if height_scale_m is None:
+            raise ValueError(f"{found['height']}: a height map needs height_scale_m (metres per unit)")
+        h = arrays["height"]
+        n = normals_from_height((h if h.ndim == 2 else h[..., 0]) * height_scale_m, repeat_m)
+    else:
+        n = np.broadcast_to(np.array([0.0, 0.0, 1.0], np.float32), (H, W, 3))
+    return DecorMaps(name, np.clip(np.asarray(c, np.float32), 0, 1), np.clip(scalar("roughness"), 0, 1),
+                     np.clip(scalar("metallic"), 0, 1), np.asarray(n, np.float32), tuple(repeat_m))

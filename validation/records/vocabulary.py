@@ -1,0 +1,22 @@
+"""The names results use: ladder steps, what each one adds, and the metrics of a sweep point.
+
+One definition, read by the cases that compute them (:mod:`validation.cases.ladder`), the analyses
+and the report.
+"""
+
+#: The approximation ladder, GT first (:mod:`validation.cases.ladder`).
+LADDER_STEPS = ("gt", "exact", "sh_diffuse", "dp_filtered", "split_sum", "lut_storage", "ldr_capture")
+#: Steps that are approximations of the shader (their shares add up to 100 %); ldr_capture is the camera's.
+SHADER_STEPS = ("sh_diffuse", "dp_filtered", "split_sum", "lut_storage")
+#: What the marginal error of each step after GT is caused by (``decorval decompose``).
+LADDER_CAUSES = {"exact": "reference vs GT (noise only)", "sh_diffuse": "SH irradiance",
+                 "dp_filtered": "filtered importance sampling of the DP mips",
+                 "split_sum": "split-sum factorisation (n = v = R)", "lut_storage": "BRDF LUT storage",
+                 "ldr_capture": "LDR capture and inverse tone mapping"}
+#: Short labels of the steps after GT (the report's tables and plots).
+LADDER_LABELS = {"exact": "exact vs GT (noise)", "sh_diffuse": "SH irradiance",
+                 "dp_filtered": "filtered IS (DP mips)", "split_sum": "split sum (n = v = R)",
+                 "lut_storage": "LUT storage", "ldr_capture": "LDR capture + inverse TM"}
+#: Accuracy and cost of one sweep point (:mod:`validation.run.sweep`); ``--target`` names one of them.
+SWEEP_METRICS = ("mean_rel_error", "p95_rel_error", "max_rel_error", "frame_ms", "shade_ms_per_mpx",
+                 "precompute_ms")

@@ -1,0 +1,66 @@
+"""What a run prints while it works: a line per finished case (to ``progress``, None for none) and the
+warnings, which go to stderr whatever ``progress`` is."""
+from __future__ import annotations
+
+import sys
+
+from ..analysis.noise import GT_NOISE_FACTOR, MIN_ERROR_TO_RESOLVE
+
+
+def fmt_time(s: float) -> str:
+    s = int(round(s))
+    return f"{s // 60}m{s % 60:02d}s" if s >= 60 else f"{s}s"
+
+
+def _warn(text: str) -> None:
+    print(f"decorval: warning: {text}", file=sys.stderr, flush=True)
+
+
+def resuming(progress, cases: int, images: int) -> None:
+    if progress is not None:
+        print(f"decorval: resuming: {cases} cases and {images} image cases are done", file=progress, flush=True)
+
+
+def case_line(progress, done: int, total: int, rec: dict, elapsed: float) -> None:
+    if progress is None:
+        return
+    err = rec["error"]
+    eta = elapsed / done * (total - done)
+    z = next((s["z"] for s in rec.get("ladder", ()) if s["step"] == "exact"), None)
+    zs = f", exact-vs-GT z {z:+.1f}" if z is not None else ""
+    rel = "n/a" if err["rel"]["luminance"] is None else f"{100 * err['rel']['luminance']:+.2f}%"
+    noise = "n/a" if err["gt_rel_stderr"] is None else f"{100 * err['gt_rel_stderr']:.2f}%"
+    print(f"[{done}/{total}] {rec['material']} / {rec['envmap']} theta={rec['theta_deg']:g} "
+          f"phi={rec['phi_deg']:g}: rel {rel} (GT noise {noise}{zs}) elapsed {fmt_time(elapsed)}, "
+          f"left ~{fmt_time(eta)}", file=progress, flush=True)
+
+
+def image_line(progress, done: int, total: int, rec: dict, elapsed: float) -> None:
+    if progress is None:
+        return
+    mt = rec["metrics"]
+    print(f"[image {done}/{total}] {rec['decor']} / {rec['envmap']} / {rec['view']}: mean |rel| "
+          f"{100 * mt['mean_abs_rel']:.2f}%, dE_ITP {mt['delta_E_ITP_mean']:.2f}, FLIP "
+          f"{mt['flip_hdr_mean']:.3f} (GT noise {100 * mt['gt_rel_stderr_median']:.2f}%/px) "
+          f"elapsed {fmt_time(elapsed)}", file=progress, flush=True)
+
+
+def images_noise_warning(nz: dict) -> None:
+    if not nz["met"]:
+        _warn(f"image GT noise {100 * nz['worst_median_rel_stderr']:.1f}% per pixel (median, worst image) is above "
+              f"the target {100 * nz['target']:g}%; images.spp = {nz['spp_needed']} would reach it")
+
+
+def stability_warning(checks: list) -> None:
+    failed = [c for c in checks if not c["ok"]]
+    if failed:
+        _warn(f"{len(failed)} stability checks fail (first: {failed[0]['name']}: "
+              f"{failed[0]['value']:.3g} > {failed[0]['bound']:.3g})")
+
+
+def gt_noise_warning(chk: dict) -> None:
+    if chk["cases_below"]:
+        more = (f"; spp = {chk['spp_needed']} would resolve those above {100 * MIN_ERROR_TO_RESOLVE:g}%"
+                if chk["spp_needed"] else "")
+        _warn(f"{chk['cases_below']} of {chk['cases']} errors are smaller than {GT_NOISE_FACTOR:g}x their GT noise "
+              f"(errors above ~{100 * chk['resolved_above']:.2f}% are resolved){more}")

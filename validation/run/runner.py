@@ -1,0 +1,209 @@
+"""Runs a suite: the loop over its cases, the journals that keep every finished case, and resuming.
+
+The cases themselves are computed by :mod:`validation.cases` (:class:`~validation.cases.angle.AngleCases`,
+:func:`~validation.cases.image.run_image_case`), the summaries by :mod:`validation.analysis`; this
+module only orders the work, writes each finished record at once (``cases.jsonl``,
+``images.jsonl``) and rewrites ``results.json`` every few seconds and on any exit.
+"""
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import hashlib
+import json
+import sys
+import time
+from pathlib import Path
+
+from ..analysis.noise import gt_noise_check, images_noise
+from ..analysis.summary import accuracy
+from ..cases.angle import AngleCases
+from ..config import Suite
+from ..gt.scene import PATCH_HALF_SIZE
+from ..io.files import append_jsonl, file_digest, non_finite_paths, read_jsonl, source_digest, write_json
+from ..records.provenance import versions
+from ..records.results import SCHEMA_VERSION
+from . import progress as _progress
+
+#: Seconds between rewrites of results.json during a run (every case goes to cases.jsonl at once).
+RESULTS_WRITE_INTERVAL = 5.0
+
+
+class NonFiniteResults(RuntimeError):
+    """A finished run produced NaN or infinite numbers: a bug to find, never a result to report."""
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def _angle_key(r: dict) -> tuple:
+    return (r["material"], r["envmap"], float(r["theta_deg"]), float(r["phi_deg"]))
+
+
+def _image_key(r: dict) -> tuple:
+    return (r["decor"], r["envmap"], r["view"])
+
+
+class SuiteRunner:
+    """One run of a suite into an output directory (layout: :mod:`validation.records.results`)."""
+
+    def __init__(self, suite: Suite, out_dir, progress=sys.stderr, gt_cache=None, resume: bool = True):
+        """``gt_cache``: a :class:`validation.gt.cache.GTCache` to reuse GT renders from, or None.
+        ``resume``: take the finished cases of an interrupted run in ``out_dir`` (same signature)."""
+        self.suite = suite
+        self.resume = resume
+        self.gt_cache = gt_cache
+        self.out_dir = Path(out_dir)
+        self.progress = progress
+        self.results_path = self.out_dir / "results.json"
+        self.journal_path = self.out_dir / "cases.jsonl"
+        self.angle = AngleCases(suite, gt_cache)
+        self.data = {
+            "schema_version": SCHEMA_VERSION,
+            "suite": {"name": suite.name, "file": str(suite.path), "spp": suite.spp, "gt_pixels": suite.gt_pixels,
+                      "ladder": suite.ladder, "physical": suite.physical},
+            "versions": versions(),
+            "settings": suite.settings.as_dict(),
+            "gt_settings": {"integrator": "direct", "pixels": suite.gt_pixels, "sampler": "independent",
+                            "patch_half_size": PATCH_HALF_SIZE, "bsdf": "decor_ggx"},
+            "envmaps": self.angle.envmaps,
+            "started": _now(),
+            "finished": None,
+            "cases": [],
+        }
+
+    def signature(self) -> str:
+        """What determines a run's results: the suite file, the env maps' and decor maps' bytes, the settings
+        (with ``--set``), the code and the versions."""
+        h = hashlib.sha256()
+        h.update(Path(self.suite.path).read_bytes())
+        for env in self.suite.envmaps:
+            h.update(file_digest(env.file).encode())
+        for d in (self.suite.images.decors if self.suite.images is not None else ()):
+            if d.maps is not None:
+                for f in sorted(Path(d.maps).iterdir()):
+                    if f.is_file():
+                        h.update(f.name.encode() + file_digest(f).encode())
+        h.update(json.dumps([self.suite.settings.as_dict(), self.data["versions"]], sort_keys=True).encode())
+        h.update(source_digest("validation", "realtime_model").encode())
+        return h.hexdigest()
+
+    def _resumable(self, journal: Path, key_of) -> dict:
+        """Finished records of an interrupted run of the same signature (``run.json``), keyed by ``key_of``."""
+        meta = self.out_dir / "run.json"
+        if not self.resume or not journal.exists() or not meta.exists():
+            return {}
+        try:
+            if json.loads(meta.read_text()).get("signature") != self._signature:
+                return {}
+        except ValueError:
+            return {}
+        return {key_of(rec): rec for rec in read_jsonl(journal)}
+
+    def run(self) -> dict:
+        """Run every case; ``results.json`` is complete on return and up to date on any exit.
+
+        A rerun into the same directory with the same signature (:meth:`signature`) resumes: cases and
+        image cases already in the journals are taken from there, not computed again.
+        """
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self._signature = self.signature()
+        done = self._resumable(self.journal_path, _angle_key)
+        done_images = self._resumable(self.out_dir / "images.jsonl", _image_key)
+        if done or done_images:
+            self.data["resumed"] = {"cases": len(done), "images": len(done_images)}
+            _progress.resuming(self.progress, len(done), len(done_images))
+        write_json(self.out_dir / "run.json", {"signature": self._signature})
+        t_start = time.perf_counter()
+        try:
+            self.run_angle_cases(done, t_start)
+            if self.suite.images is not None:
+                self.run_images(done_images, t_start)
+            self.finish()
+        finally:
+            write_json(self.results_path, self.data)
+        return self.data
+
+    def run_angle_cases(self, done: dict, t_start: float) -> None:
+        """Every angle case, each appended to the journal when done (or taken from it when resuming)."""
+        self.journal_path.unlink(missing_ok=True)
+        cases = self.suite.cases()
+        last_write = time.perf_counter()
+        for i, case in enumerate(cases):
+            record = done.get(case.key)
+            if record is None:
+                record = self.angle.record(case)
+            else:
+                self.angle.ensure_env(case.envmap)
+            self.data["cases"].append(record)
+            append_jsonl(self.journal_path, record)
+            if time.perf_counter() - last_write > RESULTS_WRITE_INTERVAL:
+                write_json(self.results_path, self.data)
+                last_write = time.perf_counter()
+            _progress.case_line(self.progress, i + 1, len(cases), record, time.perf_counter() - t_start)
+
+    def image_cases(self) -> list:
+        """The suite's image cases (decor x envmap x view), envmap-major, with each decor's spec."""
+        from ..cases.decor import decor_maps
+        from ..cases.image import ImageCase
+        from ..cases.views import named_views
+        im = self.suite.images
+        views = named_views()
+        maps = {d.name: decor_maps(d) for d in im.decors}
+        return [(ImageCase(maps[d.name], e, views[v]), d) for e in im.envmaps for d in im.decors for v in im.views]
+
+    def run_images(self, done: dict, t_start: float) -> None:
+        """Render and score every image case; each is saved (``images.jsonl``, results.json) when done."""
+        from realtime_model.off_axis import Screen
+
+        from ..cases.image import image_seed, run_image_case
+        im = self.suite.images
+        screen = Screen.table(*im.table_size_m)
+        cases = self.image_cases()
+        self.data["images"] = []
+        journal = self.out_dir / "images.jsonl"
+        journal.unlink(missing_ok=True)
+        for i, (case, spec) in enumerate(cases):
+            env = case.envmap
+            pre = self.angle.harness.precomputed(env)
+            cond = spec.physical_conductor
+            phys = self.suite.physical and (cond is not None or float(case.decor.metallic.max()) == 0.0)
+            rec = done.get(case.key)
+            if rec is None or not all((self.out_dir / f).exists() for f in rec["files"].values()):
+                rec = run_image_case(case, screen, im.width, im.spp, image_seed(self.suite.name, case), pre,
+                                     self.angle.display_exposure(env), self.out_dir, self.gt_cache, phys, cond)
+            self.data["images"].append(rec)
+            self.data["images_noise"] = images_noise(self.data["images"], im.spp, im.noise_target)
+            append_jsonl(journal, rec)
+            write_json(self.results_path, self.data)
+            _progress.image_line(self.progress, i + 1, len(cases), rec, time.perf_counter() - t_start)
+        _progress.images_noise_warning(self.data["images_noise"])
+
+    def finish(self) -> None:
+        """Stability checks, summaries, the GT noise check and study, the Pareto sweep; NaN is an error."""
+        from ..cases.study import gt_noise_study
+        if self.suite.stability:
+            from ..cases.stability import run_checks
+            self.data["stability"] = [dataclasses.asdict(c) for c in run_checks()]
+            _progress.stability_warning(self.data["stability"])
+        cases = self.data["cases"]
+        self.data["summary"] = {**accuracy([c["error"]["rel"]["luminance"] for c in cases]),
+                                **self.angle.cost(self.suite.cases()[-1])}
+        self.data["gt_noise"] = {"check": gt_noise_check(cases, self.suite.spp),
+                                 "study": gt_noise_study(self.suite, self.gt_cache)}
+        if self.suite.pareto:
+            from .sweep import pareto_on_run
+            self.data["pareto"] = pareto_on_run(self.suite, cases, self.progress)
+        _progress.gt_noise_warning(self.data["gt_noise"]["check"])
+        self.data["finished"] = _now()
+        bad = non_finite_paths(self.data)
+        if bad:
+            self.data["non_finite"] = bad[:100]
+            raise NonFiniteResults(f"{self.results_path}: {len(bad)} NaN or infinite values in the results "
+                                   f"(first: {bad[0]}); they are listed under non_finite")
+
+
+def run_suite(suite: Suite, out_dir, progress=sys.stderr, gt_cache=None, resume: bool = True) -> dict:
+    """Run every case of ``suite`` into ``out_dir`` (resuming an interrupted run there); return the results."""
+    return SuiteRunner(suite, out_dir, progress, gt_cache, resume).run()

@@ -1,0 +1,129 @@
+"""Speed-accuracy sweeps of the real-time settings, and tuning to a target.
+
+A sweep renders the GT of every case once, then runs the real-time model
+for every combination of the varied settings (the cartesian product of the
+``--vary KEY=V1,V2,...`` lists) and measures, in the same run:
+
+- accuracy over the cases: mean, 95th percentile and maximum of the absolute
+  relative luminance error, beside the mean GT relative standard error;
+- cost: the precomputation per environment map (SH and dual-paraboloid
+  mips: with a live 360-degree capture it is paid every time the map
+  changes; the LUT, built once at start-up, is reported apart), timed on
+  a second, warm call,
+  and the shading time of one million pixels (a batch of random views,
+  timed after a warm-up call so that JIT compilation is not counted);
+  ``frame_ms`` is their sum, the time to relight a 1-megapixel view of the
+  decor for a new capture.
+
+Tuning (:func:`validation.analysis.pareto.tune`) picks, among the combinations that meet a target such as
+``p95_rel_error<=0.02``, the one with the smallest measured ``frame_ms``.
+"""
+from __future__ import annotations
+
+import itertools
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from realtime_model import pipeline as _pipe
+from realtime_model._dr import Array3f
+from realtime_model.tone_mapping import luminance
+
+from ..analysis.summary import accuracy
+from ..cases.angle import gt_request
+from ..cases.harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx
+from ..gt.scene import case_seed, render_cached
+from ..io.errors import InputError
+from ..io.files import write_json
+from ..records.provenance import versions
+from ..records.results import SCHEMA_VERSION
+
+#: The GT values a sweep scores against (a case record's ``gt`` has them).
+GT_KEYS = ("rgb", "stderr", "luminance", "stderr_luminance", "spp")
+
+
+def pareto_on_run(suite, cases: list, progress=sys.stderr) -> dict:
+    """The suite's ``pareto`` sweep on a run's own GT (its case records; no second GT render)."""
+    gts = [{k: c["gt"][k] for k in GT_KEYS} for c in cases]
+    sweep = run_sweep(suite, [(k, list(v)) for k, v in suite.pareto], None, progress=progress, gts=gts)
+    return {k: sweep[k] for k in ("vary", "gt_mean_rel_stderr", "points")}
+
+
+def render_gts(suite, cases, gt_cache=None, progress=sys.stderr) -> list:
+    """The GT of every case (through ``gt_cache``), as the tables of :data:`GT_KEYS`."""
+    t0 = time.perf_counter()
+    out = []
+    for i, case in enumerate(cases):
+        g, _ = render_cached(gt_cache, gt_request(suite, case, case_seed(suite.name, *case.key)))
+        out.append({k: getattr(g, k) for k in GT_KEYS})
+        if progress is not None and ((i + 1) % 20 == 0 or i + 1 == len(cases)):
+            print(f"[GT {i + 1}/{len(cases)}] {time.perf_counter() - t0:.0f}s", file=progress, flush=True)
+    return out
+
+
+def _rel_errors(harness, cases, gts) -> tuple:
+    """Relative luminance error of every case under ``harness``'s settings, and the measured costs (ms)."""
+    rel = np.zeros(len(cases))
+    pre_ms, shade_ms, lut_ms = [], [], []
+    by_env: dict = {}
+    for i, case in enumerate(cases):
+        by_env.setdefault(case.envmap.name, []).append(i)
+    for idx in by_env.values():
+        env = cases[idx[0]].envmap
+        pre = harness.precomputed(env)
+        pre_ms.append(precompute_ms(pre))
+        lut_ms.append(1000.0 * pre.seconds["lut"])
+        if not shade_ms:  # the shading cost does not depend on the map: time it once per setting
+            shade_ms.append(shading_ms_per_mpx(pre, cases[idx[0]].material))
+        groups: dict = {}
+        for i in idx:
+            groups.setdefault(cases[i].material.name, []).append(i)
+        for ids in groups.values():
+            wo = np.array([_pipe.view_direction(cases[i].theta_deg, cases[i].phi_deg) for i in ids], np.float32)
+            L = _pipe.shade_plane(pre, cases[ids[0]].material, Array3f(wo[:, 0], wo[:, 1], wo[:, 2]), env.lights)
+            rgb = np.stack([np.asarray(L[k], np.float64) for k in range(3)], -1)
+            for i, v in zip(ids, rgb):
+                rel[i] = (float(luminance(v)) - gts[i]["luminance"]) / gts[i]["luminance"]
+    return rel, pre_ms, shade_ms, lut_ms
+
+
+def run_sweep(suite, vary: list, out_dir, progress=sys.stderr, gts=None, gt_cache=None) -> dict:
+    """GT once (or the given ``gts``, tables of :data:`GT_KEYS`, one per case; through ``gt_cache``), then
+    the real-time model at every combination. Writes ``out_dir/sweep.json`` (unless None); returns its data.
+    """
+    cases = suite.cases()
+    if gts is not None and len(gts) != len(cases):
+        raise ValueError("run_sweep: one GT per case")
+    gts = list(gts) if gts is not None else render_gts(suite, cases, gt_cache, progress)
+    gt_noise = float(np.mean([g["stderr_luminance"] / g["luminance"] for g in gts]))
+    keys = [k for k, _ in vary]
+    combos = list(itertools.product(*[v for _, v in vary])) or [()]
+    points = []
+    for ci, values in enumerate(combos):
+        overrides = dict(zip(keys, values))
+        try:
+            settings = suite.settings.with_overrides(overrides)
+        except ValueError as exc:
+            raise InputError(f"--vary {exc}") from None
+        rel, pre_ms, shade_ms, lut_ms = _rel_errors(RealtimeHarness(settings), cases, gts)
+        point = {"settings": overrides, **accuracy(rel.tolist()), "precompute_ms": float(np.mean(pre_ms)),
+                 "shade_ms_per_mpx": float(np.mean(shade_ms)),
+                 "frame_ms": float(np.mean(pre_ms) + np.mean(shade_ms)), "lut_ms": float(max(lut_ms)),
+                 "rel_error": rel.tolist()}
+        points.append(point)
+        if progress is not None:
+            print(f"[{ci + 1}/{len(combos)}] {overrides}: p95 |rel| {100 * point['p95_rel_error']:.2f}%, "
+                  f"frame {point['frame_ms']:.0f} ms", file=progress, flush=True)
+    data = {"schema_version": SCHEMA_VERSION, "kind": "sweep",
+            "suite": {"name": suite.name, "file": str(suite.path), "spp": suite.spp, "gt_pixels": suite.gt_pixels},
+            "versions": versions(), "base_settings": suite.settings.as_dict(), "vary": [[k, v] for k, v in vary],
+            "gt_mean_rel_stderr": gt_noise,
+            "cases": [{"material": c.material.name, "envmap": c.envmap.name, "theta_deg": c.theta_deg,
+                       "phi_deg": c.phi_deg, "gt": g} for c, g in zip(cases, gts)],
+            "points": points}
+    if out_dir is not None:
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        write_json(Path(out_dir) / "sweep.json", data)
+    return data
