@@ -10,6 +10,7 @@ sampler and the display exposure.
 """
 from __future__ import annotations
 
+import base64
 import dataclasses
 import math
 
@@ -27,6 +28,7 @@ from ..reference.fresnel import grazing_fresnel_table
 from ..reference.monte_carlo import EnvSampler
 from ..reference.quadrature import exact_irradiance_up
 from .harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx
+from .image import envmap_thumbnail_png
 from .ladder import case_ladder
 
 #: View zeniths of the report's Fresnel table (Schlick against exact, per material).
@@ -39,6 +41,11 @@ def gt_request(suite: Suite, case: Case, seed: int, spp: int | None = None, bsdf
     return AngleRender(str(env.file), env.rotation_deg, bsdf or decor_bsdf_dict(m.base_color, m.roughness, m.metallic),
                        case.theta_deg, case.phi_deg, int(spp or suite.spp), suite.gt_pixels, int(seed),
                        tuple(env.lights), env.clamp_bad_pixels)
+
+
+def _channels(env) -> np.ndarray:
+    """The (H, W, 3) float64 texels of an :class:`realtime_model.envmap.Equirect`."""
+    return np.stack([np.asarray(c, np.float64) for c in env.channels], -1).reshape(env.height, env.width, 3)
 
 
 def _gt_json(gt, cached: bool) -> dict:
@@ -66,7 +73,7 @@ class AngleCases:
         """Display exposure k of an env map: its log-average luminance metered to the key."""
         if env.name not in self._display_k:
             pre = self.harness.precomputed(env)
-            rgb = np.stack([np.asarray(c, np.float64) for c in pre.env.channels], -1)
+            rgb = _channels(pre.env).reshape(-1, 3)
             _, w = _envmap.texel_directions_and_weights(pre.env.width, pre.env.height)
             self._display_k[env.name] = key_exposure(rgb, np.asarray(w, np.float64),
                                                      self.suite.settings.display.exposure_ev)
@@ -80,7 +87,8 @@ class AngleCases:
             self._samplers = {env.name: EnvSampler.build(pre.env)} if self.suite.ladder else {}
             info = {"name": env.name, "file": str(env.file), "rotation_deg": env.rotation_deg,
                     "width": pre.env.width, "height": pre.env.height, "precompute_seconds": pre.seconds,
-                    "display_exposure": self.display_exposure(env)}
+                    "display_exposure": self.display_exposure(env),
+                    "thumbnail_png": base64.b64encode(envmap_thumbnail_png(_channels(pre.env))).decode()}
             if self.with_ldr:
                 info["ldr_capture"] = dataclasses.asdict(self.harness.ldr_precomputed(env)[1])
             self.envmaps.append(info)

@@ -63,6 +63,16 @@ def display_png(rgb: np.ndarray, exposure: float) -> bytes:
     return png_bytes(np.round(255.0 * display_encode(rgb, exposure)).astype(np.uint8))
 
 
+def envmap_thumbnail_png(rgb: np.ndarray, width: int = 256) -> bytes:
+    """A thumbnail of an env map: box-filtered to about ``width`` texels across, exposed to a middle-grey
+    key (0.18 over the log-average luminance), Reinhard, sRGB, 8-bit PNG."""
+    H, W, _ = rgb.shape
+    f = max(W // width, 1)
+    small = np.asarray(rgb, np.float64)[: H - H % f, : W - W % f].reshape(H // f, f, W // f, f, 3).mean(axis=(1, 3))
+    key = np.exp(np.mean(np.log(luminance(small) + 1e-4)))
+    return display_png(small, 0.18 / key)
+
+
 def error_png(gt: np.ndarray, rt: np.ndarray, limit: float = 0.25) -> bytes:
     """False colour of the signed relative luminance error, blue -limit ... white 0 ... red +limit."""
     import matplotlib
