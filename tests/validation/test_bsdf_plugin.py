@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 
+from validation.gt.plugins import load, register
 from validation.gt.variant import mi
 import drjit as dr
 from mitsuba.chi2 import BSDFAdapter, ChiSquareTest, SphericalDomain
@@ -12,6 +13,8 @@ from realtime_model import microfacet as mf
 from realtime_model._dr import Array3f
 from validation.gt.scene import decor_bsdf_dict
 from validation.reference.quadrature import brdf_numpy
+
+register()  # mitsuba.chi2's BSDFAdapter loads the plugin by its name
 
 MATERIALS = [((0.45, 0.30, 0.18), 0.45, 0.0), ((0.56, 0.57, 0.58), 0.35, 1.0),
              ((0.20, 0.11, 0.06), 0.05, 0.0), ((0.42, 0.20, 0.09), 0.85, 0.2)]
@@ -33,7 +36,7 @@ def _si(wi):
 
 @pytest.mark.parametrize("c,r,m", MATERIALS)
 def test_eval_equals_realtime_brdf_and_float64_reference(c, r, m):
-    bsdf = mi.load_dict(decor_bsdf_dict(c, r, m))
+    bsdf = load(decor_bsdf_dict(c, r, m))
     v, l = _dirs(5000, 1), _dirs(5000, 2)
     val = bsdf.eval(mi.BSDFContext(), _si(v), mi.Vector3f(*[l[:, k].astype(np.float32) for k in range(3)]))
     got = np.stack([np.asarray(val[k]) for k in range(3)], -1)
@@ -84,7 +87,7 @@ def test_sampled_mass_equals_pdf_integral(c, r, m, theta_i):
     (Roughness 0.05 at 85 deg is too narrow for this grid quadrature as well; there the
     sampler is covered by the weight == eval/pdf test and the GT-vs-reference tests.)
     """
-    bsdf = mi.load_dict(decor_bsdf_dict(c, r, m))
+    bsdf = load(decor_bsdf_dict(c, r, m))
     t = math.radians(theta_i)
     n = 2_000_000
     rng = np.random.default_rng(9)
@@ -108,7 +111,7 @@ def test_sampled_mass_equals_pdf_integral(c, r, m, theta_i):
 @pytest.mark.parametrize("c,r,m", MATERIALS)
 @pytest.mark.parametrize("theta_i", [10.0, 60.0, 85.0])
 def test_sample_weight_is_eval_over_pdf(c, r, m, theta_i):
-    bsdf = mi.load_dict(decor_bsdf_dict(c, r, m))
+    bsdf = load(decor_bsdf_dict(c, r, m))
     n = 20_000
     t = math.radians(theta_i)
     v = np.tile([math.sin(t), 0.0, math.cos(t)], (n, 1))
@@ -138,8 +141,8 @@ def _tilted(deg, az=0.0):
 
 def test_constant_textures_and_a_flat_normal_map_change_nothing():
     c, r, m = MATERIALS[3]
-    plain = mi.load_dict(decor_bsdf_dict(c, r, m))
-    tex = mi.load_dict({**decor_bsdf_dict(c, r, m), "roughness": {"type": "uniform", "value": r},
+    plain = load(decor_bsdf_dict(c, r, m))
+    tex = load({**decor_bsdf_dict(c, r, m), "roughness": {"type": "uniform", "value": r},
                         "metallic": {"type": "uniform", "value": m}, "normal_map": _tilted(0.0)})
     v, l = _dirs(3000, 3), _dirs(3000, 4)
     wo = mi.Vector3f(*[l[:, k].astype(np.float32) for k in range(3)])
@@ -151,7 +154,7 @@ def test_constant_textures_and_a_flat_normal_map_change_nothing():
 def test_normal_map_rotates_the_lobe_and_blocks_light_from_below():
     """Tilt 20 deg about +Y: the model in the tilted frame; directions below the geometric surface are zero."""
     c, r, m = MATERIALS[0]
-    b = mi.load_dict({**decor_bsdf_dict(c, r, m), "normal_map": _tilted(20.0)})
+    b = load({**decor_bsdf_dict(c, r, m), "normal_map": _tilted(20.0)})
     v, l = _dirs(4000, 5), _dirs(4000, 6)
     l[:, 2] = np.where(np.arange(len(l)) % 4 == 0, -l[:, 2], l[:, 2])  # a quarter from below
     got = np.asarray(b.eval(mi.BSDFContext(), _si(v), mi.Vector3f(*[l[:, k].astype(np.float32) for k in range(3)])))
@@ -178,7 +181,7 @@ def test_chi2_with_a_tilted_normal_map(theta_i):
 def test_textured_weight_is_eval_over_pdf():
     d = {**decor_bsdf_dict(*MATERIALS[3]), "normal_map": _tilted(15.0, 80.0),
          "roughness": {"type": "uniform", "value": 0.3}, "metallic": {"type": "uniform", "value": 0.6}}
-    bsdf = mi.load_dict(d)
+    bsdf = load(d)
     n = 20_000
     rng = np.random.default_rng(8)
     si = _si(_dirs(n, 9))

@@ -208,7 +208,8 @@ def check_gt_plugin_finite() -> Check:
     import drjit as dr_
 
     from ..gt.scene import decor_bsdf_dict
-    from ..gt.variant import load, mi
+    from ..gt.plugins import load
+    from ..gt.variant import mi
     rng = np.random.default_rng(0)
     n = 4096
     bad = 0

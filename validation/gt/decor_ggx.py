@@ -192,5 +192,5 @@ class DecorGGX(mi.BSDF):
 
 
 def register() -> None:
-    """Register ``decor_ggx`` with Mitsuba (:func:`validation.gt.variant.register` calls it)."""
+    """Register ``decor_ggx`` with Mitsuba (:func:`validation.gt.plugins.register` calls it)."""
     mi.register_bsdf(PLUGIN_NAME, lambda props: DecorGGX(props))

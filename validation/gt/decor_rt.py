@@ -72,5 +72,5 @@ class RealtimeIntegrator(mi.SamplingIntegrator):
 
 
 def register() -> None:
-    """Register ``decor_rt`` with Mitsuba (:func:`validation.gt.variant.register` calls it)."""
+    """Register ``decor_rt`` with Mitsuba (:func:`validation.gt.plugins.register` calls it)."""
     mi.register_integrator(PLUGIN_NAME, lambda props: RealtimeIntegrator(props))

@@ -33,7 +33,8 @@ from ..io.maps import DecorMaps
 from .cache import through
 from .scene import envmap_dict, light_dict
 from .sensors import sensor_dict
-from .variant import load, mi
+from .plugins import load
+from .variant import mi
 
 #: The textures of the model's ``decor_ggx`` (``alpha`` is there for the physical counterpart).
 MODEL_TEXTURES = ("base_color", "roughness", "metallic", "normal_map")

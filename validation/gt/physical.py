@@ -46,7 +46,7 @@ import math
 import numpy as np
 
 from ..config import PhysicalSpec
-from .variant import load
+from .plugins import load
 
 
 def conductor_ior(spec: PhysicalSpec) -> tuple[np.ndarray, np.ndarray]:

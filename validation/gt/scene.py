@@ -37,7 +37,8 @@ from realtime_model.tone_mapping import luminance
 
 from ..io.files import file_digest
 from .cache import through
-from .variant import load, mi
+from .plugins import load
+from .variant import mi
 
 #: Film side of a GT render, in pixels: P = GT_PIXELS**2 independent estimates.
 GT_PIXELS = 32

@@ -1,0 +1,23 @@
+"""decorval's Mitsuba plugins, registered explicitly: the ``decor_ggx`` BSDF and the ``decor_rt`` integrator.
+
+:func:`load` registers them (once) before it builds any scene or plugin, so that nothing depends on the
+order of imports.
+"""
+from . import decor_ggx, decor_rt
+from .variant import mi
+
+_registered = []
+
+
+def register() -> None:
+    """Register ``decor_ggx`` (:mod:`.decor_ggx`) and ``decor_rt`` (:mod:`.decor_rt`) with Mitsuba (idempotent)."""
+    if not _registered:
+        decor_ggx.register()
+        decor_rt.register()
+        _registered.append(True)
+
+
+def load(scene: dict):
+    """``mi.load_dict`` of a scene or plugin dict, with decorval's plugins registered first."""
+    register()
+    return mi.load_dict(scene)
