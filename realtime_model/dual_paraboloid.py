@@ -297,12 +297,7 @@ def _bilinear(dp: DualParaboloid, s, t, upper, level):
     base = dr.gather(UInt32, dp.offsets, level) + dr.select(upper, 0, dp.hemi_size)
     i00, i01 = base + y0 * res_i + x0, base + y0 * res_i + x1
     i10, i11 = base + y1 * res_i + x0, base + y1 * res_i + x1
-    out = []
-    for ch in dp.channels:
-        a = dr.lerp(dr.gather(Float, ch, i00), dr.gather(Float, ch, i01), fx)
-        b = dr.lerp(dr.gather(Float, ch, i10), dr.gather(Float, ch, i11), fx)
-        out.append(dr.lerp(a, b, fy))
-    return Array3f(*out)
+    return _envmap.bilinear_gather(dp.channels, i00, i01, i10, i11, fx, fy)
 
 
 def lookup(dp: DualParaboloid, d, lod=0.0) -> Array3f:

@@ -107,9 +107,14 @@ def radiance(env: Equirect, d, unit: bool = False) -> Array3f:
     x1 = dr.select(x0 + 1 >= W, x0 + 1 - W, x0 + 1)
     y0 = UInt32(dr.maximum(y0f, 0.0))
     i00, i01 = y0 * W + x0, y0 * W + x1
-    i10, i11 = i00 + W, i01 + W
+    return bilinear_gather(env.channels, i00, i01, i00 + W, i01 + W, fx, fy)
+
+
+def bilinear_gather(channels, i00, i01, i10, i11, fx, fy) -> Array3f:
+    """Bilinear blend of the texels ``i00, i01`` (row y0, columns x0, x1) and ``i10, i11`` (row y1) of three
+    flat channels, with weights ``fx`` along x and ``fy`` along y (the one texel filter of the model's maps)."""
     out = []
-    for ch in env.channels:
+    for ch in channels:
         a = dr.lerp(dr.gather(Float, ch, i00), dr.gather(Float, ch, i01), fx)
         b = dr.lerp(dr.gather(Float, ch, i10), dr.gather(Float, ch, i11), fx)
         out.append(dr.lerp(a, b, fy))
