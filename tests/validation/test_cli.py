@@ -12,33 +12,15 @@ from validation.cli import main
 from validation.records.results import SCHEMA_VERSION
 
 ROOT = Path(__file__).resolve().parents[2]
-SUITE = """
-name = "tiny"
-spp = 16
-gt_pixels = 8
-[[envmaps]]
-name = "studio"
-file = "{env}"
-[[materials]]
-name = "oak"
-base_color = [0.45, 0.30, 0.18]
-roughness = 0.45
-metallic = 0.0
-[[materials]]
-name = "steel"
-base_color = [0.56, 0.57, 0.58]
-roughness = 0.35
-metallic = 1.0
-[sweep]
-theta_deg = [0, 60]
-phi_deg = [0, 180]
-"""
+STEEL_056 = ("steel", (0.56, 0.57, 0.58), 0.35, 1.0)
 
 
 @pytest.fixture
-def tiny_suite(tmp_path):
+def tiny_suite(tmp_path, suite_toml):
+    from conftest import OAK
     p = tmp_path / "tiny.toml"
-    p.write_text(SUITE.replace("{env}", str(ROOT / "scenes/envmaps/studio.exr")))
+    p.write_text(suite_toml("studio", name="tiny", spp=16, gt_pixels=8, materials=(OAK, STEEL_056), theta=(0, 60),
+                            phi=(0, 180)))
     return p
 
 
