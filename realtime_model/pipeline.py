@@ -17,7 +17,6 @@ LUT. ``r`` is the perceptual roughness.
 """
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -95,57 +94,44 @@ def irradiance(pre: Precomputed, n) -> Array3f:
 
 
 def shade_plane_terms(pre: Precomputed, material: Material, wo, lights=(), p=None) -> dict:
-    """The terms of :func:`shade_plane` separately: ``diffuse``, ``specular`` and ``lights`` (Array3f each)."""
-    s = pre.settings
-    wo = dr.normalize(Array3f(wo))
-    n = Array3f(0.0, 0.0, 1.0)
-    c = Array3f(*material.base_color)
-    m = float(material.metallic)
-    r = float(material.roughness)
-    NoV = dr.maximum(wo.z, 1e-4)
-    L_d = diffuse(c, m) * irradiance(pre, n)
-    R = _is.reflect(wo, n)
-    sp = s.specular
-    pre_L = _ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula)
-    A, B = _ss.lut_lookup(pre.lut, NoV, dr.full(Float, r, dr.width(wo)), s.lut.filter)
-    L_s = pre_L * (base_color_to_F0(c, m) * A + B)
-    L_l = dr.zeros(Array3f, dr.width(wo))
-    if lights:
-        p = Array3f(0.0, 0.0, 0.0) if p is None else Array3f(p)
-        for light in lights:
-            L_l = L_l + _lights.radiance_from_light(light, p, wo, c, r, m)
-    above = wo.z > 0
-    return {"diffuse": dr.select(above, L_d, 0.0), "specular": dr.select(above, L_s, 0.0),
-            "lights": dr.select(above, L_l, 0.0)}
+    """The terms of :func:`shade_plane` separately: ``diffuse``, ``specular`` and ``lights`` (Array3f each).
+
+    :func:`shade_terms` on the plane's normal +Z with the material's uniform parameters.
+    """
+    return shade_terms(pre, None, wo, Array3f(*material.base_color), float(material.roughness),
+                       float(material.metallic), lights, p)
 
 
 def shade_terms(pre: Precomputed, n, wo, base_color, roughness, metallic, lights=(), p=None) -> dict:
     """The shader at general shading points: per-lane normal ``n``, view ``wo``, material parameters.
 
     ``base_color`` (Array3f), ``roughness`` and ``metallic`` (Float) may vary per lane (textured decor);
-    ``n`` is the shading normal (a normal map's), ``p`` the world positions (for the lights). Returns
-    ``diffuse``, ``specular``, ``lights`` (Array3f), zero where the view is below the shading normal.
-    For n = +Z and uniform parameters it is :func:`shade_plane_terms`.
+    ``n`` is the shading normal (a normal map's), or None for the plane's +Z (the lights then take the
+    plane's own frame, :func:`realtime_model.lights.radiance_from_light`); ``p`` the world positions (for
+    the lights). Returns ``diffuse``, ``specular``, ``lights`` (Array3f), zero where the view is below
+    the shading normal.
     """
     s = pre.settings
-    n = dr.normalize(Array3f(n))
+    plane = n is None
+    n = Array3f(0.0, 0.0, 1.0) if plane else dr.normalize(Array3f(n))
     wo = dr.normalize(Array3f(wo))
     width = dr.width(wo)
     c = Array3f(base_color)
-    r = Float(roughness) if not isinstance(roughness, (int, float)) else dr.full(Float, roughness, width)
-    m = Float(metallic) if not isinstance(metallic, (int, float)) else dr.full(Float, metallic, width)
+    # uniform parameters stay Python floats (alpha = r^2 in double precision), per-lane ones are Floats
+    r = float(roughness) if isinstance(roughness, (int, float)) else Float(roughness)
+    m = float(metallic) if isinstance(metallic, (int, float)) else Float(metallic)
     NoV = dr.maximum(dr.dot(n, wo), 1e-4)
     L_d = diffuse(c, m) * irradiance(pre, n)
     R = _is.reflect(wo, n)
     sp = s.specular
     pre_L = _ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula)
-    A, B = _ss.lut_lookup(pre.lut, NoV, r, s.lut.filter)
+    A, B = _ss.lut_lookup(pre.lut, NoV, dr.full(Float, r, width) if isinstance(r, float) else r, s.lut.filter)
     L_s = pre_L * (base_color_to_F0(c, m) * A + B)
     L_l = dr.zeros(Array3f, width)
     if lights:
         p = Array3f(0.0, 0.0, 0.0) if p is None else Array3f(p)
         for light in lights:
-            L_l = L_l + _lights.radiance_from_light(light, p, wo, c, r, m, n)
+            L_l = L_l + _lights.radiance_from_light(light, p, wo, c, r, m, None if plane else n)
     above = dr.dot(wo, n) > 0
     return {"diffuse": dr.select(above, L_d, 0.0), "specular": dr.select(above, L_s, 0.0),
             "lights": dr.select(above, L_l, 0.0)}

@@ -43,6 +43,7 @@ from . import dual_paraboloid as _dp
 from . import importance_sampling as _is
 from ._dr import Array3f, Float, UInt32, dr
 from .microfacet import G1, G_separable, Lambda, roughness_to_alpha
+from .settings import LUT_G_TERMS  # the G terms the LUT can be built with
 
 #: Samples of the first sum per shading point (filtered importance sampling).
 SPECULAR_SAMPLES = 32
@@ -50,8 +51,6 @@ SPECULAR_SAMPLES = 32
 LUT_SIZE = 64
 #: Hammersley samples per LUT texel (Karis 2013 uses 1024).
 LUT_SAMPLES = 1024
-#: G terms the LUT can be built with.
-LUT_G_TERMS = ("separable", "schlick_ggx", "height_correlated", "masking_only")
 
 
 def _sample_points(k, pt, n_samples: int, sequence: str):
