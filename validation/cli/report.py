@@ -17,6 +17,6 @@ def main(args) -> int:
     from ..report import build_report
     data = read_results(args.results)
     out = Path(args.out) if args.out else Path(args.results).with_name("report.html")
-    build_report(data, out)
+    build_report(data, out, results_dir=Path(args.results).parent)  # the image PNGs' paths are relative to it
     print(f"decorval: wrote {out}", file=sys.stderr)
     return 0

@@ -31,6 +31,6 @@ def main(args) -> int:
     cache = gt_cache(args)
     data = run_suite(suite, out, progress=None if args.quiet else sys.stderr, gt_cache=cache, resume=not args.fresh)
     cache_line(cache)
-    rep = build_report(data, out / "report.html")
+    rep = build_report(data, out / "report.html", results_dir=out)
     print(f"decorval: wrote {out / 'results.json'} and {rep}", file=sys.stderr)
     return 0

@@ -3,22 +3,20 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib.pyplot as plt
+
 from ..records.bench import SEED_SIZES, SEED_FORWARD_4K_MS, SEED_TABLE_1, STAGES
+from .page import esc, figure_png, html_page, img, num
 
 
 def _plot_growth(data) -> str:
-    import base64
-    import io
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """Median time of each stage against map size, and of the forward pass against samples (base64 PNG)."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     keys = list(data["sizes"])
     xs = [data["sizes"][k]["texels"] for k in keys]
     for s in STAGES:
         axes[0].plot(xs, [data["sizes"][k]["stages"][s]["median_ms"] for k in keys], "o-", ms=4,
-                     label=f"{s} (k={data['growth'][s]:.2f})")
+                     label=f"{s} (k={num(data['growth'][s])})")
     axes[0].plot(xs, [data["sizes"][k]["floor"]["median_ms"] for k in keys], "k:", label="streaming floor")
     axes[0].plot(xs, [data["sizes"][k]["numpy"]["total"]["median_ms"] for k in keys], "k--", label="numpy total")
     axes[0].set_xscale("log")
@@ -34,33 +32,18 @@ def _plot_growth(data) -> str:
     axes[1].set_yscale("log")
     axes[1].set_xlabel("filtered samples per pixel")
     axes[1].set_ylabel("ms per million pixels")
-    axes[1].set_title(f"forward pass (k={data['growth']['forward vs samples']:.2f})", fontsize=9)
+    axes[1].set_title(f"forward pass (k={num(data['growth']['forward vs samples'])})", fontsize=9)
     axes[1].grid(alpha=0.3, which="both")
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
-    plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode()
+    return figure_png(fig, dpi=100)
 
 
-def build_bench_report(data: dict, out_path) -> Path:
-    import html
-    out_path = Path(out_path)
-    h = ["<!doctype html><html><head><meta charset='utf-8'><title>decorval bench</title><style>"
-         "body{font-family:system-ui,sans-serif;margin:2em auto;max-width:1100px}table{border-collapse:collapse}"
-         "td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}th{background:#f4f4f4}td.l,th.l{text-align:left}"
-         ".small{color:#666;font-size:0.85em}</style></head><body>",
-         f"<h1>decorval bench: {html.escape(data['backend'])} on {html.escape(data['device'])}</h1>",
-         f"<p class='small'>{data['threads']} threads; median of {data['repeats']} calls after one warm-up call "
-         f"(whose extra time, mostly JIT compilation, is the 'jit' column); versions "
-         f"{html.escape(str(data['versions']))}."
-         + (" GPU (cuda): not measured on this machine." if data["backend"] != "cuda" else "") + "</p>",
-         "<h2>Precompute per live frame, beside the seed's Table 1</h2><table><tr><th class='l'>stage</th>"]
+def _stages(data) -> str:
+    """The precompute stages per size (median, range, JIT warm-up) beside the seed's Table 1."""
     keys = list(data["sizes"])
-    for k in keys:
-        h.append(f"<th>{k}<br>ours (min–max)</th><th>jit</th>")
-    for k in SEED_SIZES:
-        h.append(f"<th>{k}<br>seed</th>")
+    h = ["<h2>Precompute per live frame, beside the seed's Table 1</h2><table><tr><th class='l'>stage</th>"]
+    h += [f"<th>{k}<br>ours (min–max)</th><th>jit</th>" for k in keys]
+    h += [f"<th>{k}<br>seed</th>" for k in SEED_SIZES]
     h.append("</tr>")
     for s in STAGES:
         h.append(f"<tr><td class='l'>{s}</td>")
@@ -69,43 +52,73 @@ def build_bench_report(data: dict, out_path) -> Path:
             h.append(f"<td>{t['median_ms']:.2f} ({t['min_ms']:.2f}–{t['max_ms']:.2f})</td><td>{t['jit_ms']:.0f}</td>")
         h += [f"<td>{v:g}</td>" for v in SEED_TABLE_1[s]]
         h.append("</tr>")
-    h.append("</table><h2>Against the baselines (same input, same machine)</h2><table><tr><th class='l'>size</th>"
-             "<th>streaming floor ms</th><th>total / floor</th><th>numpy total ms</th><th>numpy / ours</th></tr>")
+    h.append("</table>")
+    return "\n".join(h)
+
+
+def _baselines(data) -> str:
+    """The total against the streaming floor and against numpy, per size."""
+    keys = list(data["sizes"])
+    h = ["<h2>Against the baselines (same input, same machine)</h2><table><tr><th class='l'>size</th>"
+         "<th>streaming floor ms</th><th>total / floor</th><th>numpy total ms</th><th>numpy / ours</th></tr>"]
     for k in keys:
         d = data["sizes"][k]
+        r = d["ratios"]
         h.append(f"<tr><td class='l'>{k}</td><td>{d['floor']['median_ms']:.2f}</td>"
-                 f"<td>{d['ratios']['total_over_floor']:.1f}×</td><td>{d['numpy']['total']['median_ms']:.0f}</td>"
-                 f"<td>{d['ratios']['numpy_over_total']:.1f}×</td></tr>")
+                 f"<td>{num(r['total_over_floor'], '.1f')}×</td><td>{d['numpy']['total']['median_ms']:.0f}</td>"
+                 f"<td>{num(r['numpy_over_total'], '.1f')}×</td></tr>")
+    methods = "; ".join(f"{esc(k)}: " + ", ".join(f"{m} {v:.2f} ms" for m, v in
+                                                   data["sizes"][k]["floor"].get("methods", {}).items())
+                        for k in keys)
     h.append("</table><p class='small'>Targets (CPU, 2048×1024): total within 3× the floor, and at least 20× faster "
-             "than numpy. The floor is the faster of two full reads of the map ("
-             + "; ".join(f"{html.escape(k)}: " + ", ".join(f"{m} {v:.2f} ms" for m, v in
-                                                         data["sizes"][k]["floor"].get("methods", {}).items())
-                         for k in keys) + ").</p>")
+             f"than numpy. The floor is the faster of two full reads of the map ({methods}).</p>")
+    return "\n".join(h)
+
+
+def _supersample_trade(data) -> str | None:
+    """Precompute cost and accuracy of the dual paraboloid at each ``dp.supersample``, if measured."""
     tr = data.get("supersample_trade")
-    if tr:
-        h.append(f"<h2>What the dual paraboloid's supersampling costs, and buys</h2><p>Precompute total on the "
-                 f"{tr['size']} bench map at each <code>dp.supersample</code> (lookups per texel side of level 0; "
-                 f"default {tr['default']}), beside each level's RMS difference from a {tr['reference_supersample']}²-"
-                 f"lookup build of the captured map <code>{html.escape(str(tr['map']))}</code>, relative to the "
-                 f"level's mean.</p><table><tr><th>dp.supersample</th><th>total ms</th><th>total / floor</th>"
-                 f"<th>level 0</th><th>level 2</th><th>level 4</th></tr>")
-        fl = data["sizes"].get(tr["size"], {}).get("floor", {}).get("median_ms")
-        for sub, row in tr["rows"].items():
-            t = row["total"]["median_ms"]
-            e = row.get("level_rms_error", {})
-            h.append(f"<tr><td>{sub}</td><td>{t:.2f}</td><td>{(t / fl if fl else float('nan')):.1f}×</td>"
-                     + "".join(f"<td>{100 * e[k]:.1f}%</td>" if k in e else "<td>–</td>" for k in ("0", "2", "4"))
-                     + "</tr>")
-        h.append("</table>")
+    if not tr:
+        return None
+    h = [f"<h2>What the dual paraboloid's supersampling costs, and buys</h2><p>Precompute total on the "
+         f"{tr['size']} bench map at each <code>dp.supersample</code> (lookups per texel side of level 0; "
+         f"default {tr['default']}), beside each level's RMS difference from a {tr['reference_supersample']}²-"
+         f"lookup build of the captured map <code>{esc(str(tr['map']))}</code>, relative to the "
+         f"level's mean.</p><table><tr><th>dp.supersample</th><th>total ms</th><th>total / floor</th>"
+         f"<th>level 0</th><th>level 2</th><th>level 4</th></tr>"]
+    fl = data["sizes"].get(tr["size"], {}).get("floor", {}).get("median_ms")
+    for sub, row in tr["rows"].items():
+        t = row["total"]["median_ms"]
+        e = row.get("level_rms_error", {})
+        h.append(f"<tr><td>{sub}</td><td>{t:.2f}</td><td>{num(t / fl if fl else None, '.1f')}×</td>"
+                 + "".join(f"<td>{100 * e[k]:.1f}%</td>" if k in e else "<td>–</td>" for k in ("0", "2", "4"))
+                 + "</tr>")
+    h.append("</table>")
+    return "\n".join(h)
+
+
+def _forward_and_growth(data) -> str:
+    """The forward pass per million pixels, the fitted growth exponents and their plot."""
     fw = data["forward"]["ms_per_mpx"]
-    h.append(f"<h2>Forward shading pass</h2><p>ms per million shaded pixels ({data['forward']['size']} map): "
-             + ", ".join(f"{n} samples: {fw[n]['median_ms']:.0f}" for n in fw)
-             + f". The seed: {SEED_FORWARD_4K_MS} ms for a 4K frame (8.3 Mpx) on its GPU.</p>")
     sl = data.get("super_linear") or []
-    h.append(f"<h2>Cost growth</h2><p>Fitted exponents k of time ∝ size<sup>k</sup>: "
-             + ", ".join(f"{html.escape(s)} {v:.2f}" for s, v in data["growth"].items())
-             + (f". <b>Super-linear: {html.escape(', '.join(sl))}</b>" if sl else ". Nothing super-linear.") + "</p>")
-    h.append(f"<img alt='growth' src='data:image/png;base64,{_plot_growth(data)}'>")
-    h.append("</body></html>")
-    out_path.write_text("\n".join(h))
+    return "\n".join([
+        f"<h2>Forward shading pass</h2><p>ms per million shaded pixels ({data['forward']['size']} map): "
+        + ", ".join(f"{n} samples: {fw[n]['median_ms']:.0f}" for n in fw)
+        + f". The seed: {SEED_FORWARD_4K_MS} ms for a 4K frame (8.3 Mpx) on its GPU.</p>",
+        "<h2>Cost growth</h2><p>Fitted exponents k of time ∝ size<sup>k</sup>: "
+        + ", ".join(f"{esc(s)} {num(v)}" for s, v in data["growth"].items())
+        + (f". <b>Super-linear: {esc(', '.join(sl))}</b>" if sl else ". Nothing super-linear.") + "</p>",
+        img("growth", _plot_growth(data))])
+
+
+def build_bench_report(data: dict, out_path) -> Path:
+    """Write the bench page of ``data`` (a ``bench.json`` dict) to ``out_path``; returns ``out_path``."""
+    out_path = Path(out_path)
+    head = [f"<h1>decorval bench: {esc(data['backend'])} on {esc(data['device'])}</h1>",
+            f"<p class='small'>{data['threads']} threads; median of {data['repeats']} calls after one warm-up call "
+            f"(whose extra time, mostly JIT compilation, is the 'jit' column); versions "
+            f"{esc(str(data['versions']))}."
+            + (" GPU (cuda): not measured on this machine." if data["backend"] != "cuda" else "") + "</p>"]
+    sections = [_stages(data), _baselines(data), _supersample_trade(data), _forward_and_growth(data)]
+    out_path.write_text(html_page("decorval bench", head + [s for s in sections if s is not None]))
     return out_path

@@ -1,0 +1,118 @@
+"""The HTML report is built from results alone: no env map, no EXR, no mitsuba; sections without data
+are left out."""
+import ast
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from validation.cli import main
+from validation.report import build_report
+from validation.report.context import ReportContext
+from validation.report.run_report import SECTIONS
+
+ROOT = Path(__file__).resolve().parents[2]
+REPORT = ROOT / "validation" / "report"
+IMAGES = """
+[images]
+decors = ["rusted_metal"]
+envmaps = ["interior"]
+views = ["top_light_down"]
+width = 16
+spp = 8
+"""
+#: The headings of the sections a run with ladder, physical counterparts and images has.
+HEADINGS = ("Env map <code>interior</code>", "Where the error comes from: the approximation ladder",
+            "Model error: the material model against physics", "Fresnel at grazing angles",
+            "Error versus view angle", "Real-time versus GT luminance", "Images: what the person at the table sees",
+            "Ground-truth noise", "Environment maps", "Settings")
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory, suite_toml):
+    """A tiny run (ladder, physical, one image case) lit by a copy of a project env map."""
+    d = tmp_path_factory.mktemp("report")
+    env = d / "maps" / "interior.exr"
+    env.parent.mkdir()
+    shutil.copy(ROOT / "scenes" / "envmaps" / "interior.exr", env)
+    suite = d / "suite.toml"
+    suite.write_text(suite_toml(env=str(env), theta=(0, 80), extra=IMAGES))
+    assert main(["run", str(suite), "--out", str(d / "out"), "--quiet", "--no-gt-cache"]) == 0
+    return d
+
+
+def test_report_from_results_alone_without_mitsuba(run_dir):
+    out = run_dir / "out"
+    shutil.move(run_dir / "maps", run_dir / "moved")  # the env map is gone ...
+    for exr in (out / "images").glob("*.exr"):  # ... and so are the image EXRs: the report reads PNGs
+        exr.unlink()
+    html_path = run_dir / "elsewhere" / "report.html"  # not beside the results: their paths still resolve
+    html_path.parent.mkdir()
+    code = ("import sys\nsys.modules['mitsuba'] = None\nfrom validation.cli import main\n"
+            f"rc = main(['report', {str(out / 'results.json')!r}, '--out', {str(html_path)!r}])\n"
+            "assert 'mitsuba' not in sys.modules or sys.modules['mitsuba'] is None\nsys.exit(rc)\n")
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    html = html_path.read_text()
+    assert "<img alt='interior' src='data:image/png;base64," in html  # the thumbnail stored in the results
+    for alt in ("gt", "rt", "error"):
+        assert f"<img alt='{alt}' width='48' style='image-rendering:pixelated' src='data:image/png;base64," in html
+    assert "not found" not in html and "no thumbnail" not in html
+    for h in HEADINGS:
+        assert h in html, h
+    assert "θ=80°<br>Schlick / exact" in html  # the Fresnel table's views come from the recorded rows
+
+
+def test_sections_without_data_are_left_out(run_dir, tmp_path):
+    data = json.loads((run_dir / "out" / "results.json").read_text())
+    ctx = ReportContext.of(data, run_dir / "out")
+    full = {s.__name__: s(data, ctx) for s in SECTIONS}
+    assert all(v for k, v in full.items() if k not in ("pareto_section", "stability_section")), full.keys()
+    assert full["pareto_section"] is None and full["stability_section"] is None  # not asked for by the suite
+    # results of an older or smaller run: no images, no ladder, no physical counterparts, no thumbnails
+    del data["images"], data["images_noise"]
+    for c in data["cases"]:
+        del c["ladder"], c["physical"], c["error"]["marginal"]
+    for em in data["envmaps"]:
+        del em["thumbnail_png"]
+    ctx = ReportContext.of(data, tmp_path)
+    gone = {s.__name__ for s in SECTIONS if s(data, ctx) is None}
+    assert gone == {"images_section", "ladder_section", "physical_section", "pareto_section", "stability_section"}
+    html = build_report(data, tmp_path / "report.html").read_text()
+    for h in ("Images:", "approximation ladder", "Model error", "Speed–accuracy", "Stability at the extremes"):
+        assert h not in html, h
+    assert "(no thumbnail in these results)" in html and "Error versus view angle" in html
+
+
+def test_stability_section_and_missing_pictures(run_dir, tmp_path):
+    data = json.loads((run_dir / "out" / "results.json").read_text())
+    data["stability"] = [{"name": "furnace", "ok": True, "value": 1e-7, "bound": 1e-5, "detail": "white"},
+                         {"name": "seam <b>", "ok": False, "value": 0.2, "bound": 0.1, "detail": "jump"}]
+    html = build_report(data, tmp_path / "report.html").read_text()  # the PNGs are not under tmp_path
+    assert "<h2>Stability at the extremes</h2>" in html and "<p>1 of 2 checks hold" in html
+    assert "seam &lt;b&gt;" in html and "background:#fbb" in html
+    assert "(images of rusted_metal / top_light_down not found)" in html
+
+
+def test_report_imports_only_results_layers():
+    """The report reads results: besides the standard library, numpy and matplotlib it imports only
+    the analyses, records, io, its own modules and the shader's tone mapping."""
+    allowed = ("validation.analysis", "validation.records", "validation.io", "validation.report",
+               "realtime_model.tone_mapping", "numpy", "matplotlib")
+    for path in REPORT.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level:
+                base = ["validation", "report"][:3 - node.level]
+                names = [".".join(base + ([node.module] if node.module else []))]
+            elif isinstance(node, ast.ImportFrom):
+                names = [node.module]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            for n in names:
+                assert n in sys.stdlib_module_names or n.split(".")[0] in sys.stdlib_module_names \
+                    or n.startswith(allowed), f"{path.name} imports {n}"

@@ -1,0 +1,40 @@
+"""The inputs of the run: thumbnails of the environment maps, and the settings and versions used."""
+from __future__ import annotations
+
+from .page import esc, img
+
+
+def _envmap(em: dict) -> str:
+    png = em.get("thumbnail_png")
+    pic = img(em["name"], png) if png else "(no thumbnail in these results)"
+    pre = ", ".join(f"{k} {v * 1000:.0f} ms" for k, v in em.get("precompute_seconds", {}).items())
+    return (f"<figure>{pic}<figcaption><code>{esc(em['name'])}</code> {em['width']}×{em['height']}, "
+            f"rotation {em['rotation_deg']:g}°<br><span class='small'>precompute: {pre}</span></figcaption></figure>")
+
+
+def envmaps_section(data, ctx) -> str | None:
+    """A thumbnail of each env map (stored in the results by the run), its size, rotation and precompute time."""
+    if not data["envmaps"]:
+        return None
+    return "\n".join(["<h2>Environment maps</h2><div class='thumbs'>", *map(_envmap, data["envmaps"]), "</div>"])
+
+
+def _rows(title: str, items: dict) -> list:
+    return [f"<tr><th class='l' colspan=2>{title}</th></tr>"] + [
+        f"<tr><td class='l'>{esc(k)}</td><td class='l'>{esc(str(v))}</td></tr>" for k, v in items.items()]
+
+
+def settings_section(data, ctx) -> str | None:
+    """The real-time and GT settings and the versions, then where the suite came from and the run's times."""
+    cases = data["cases"]
+    rt = _rows("real-time model", data["settings"])
+    h = ["<h2>Settings</h2><table>" + rt[0], *rt[1:]]
+    h += _rows("ground truth", data["gt_settings"])
+    h.append(f"<tr><td class='l'>spp</td><td class='l'>{data['suite']['spp']}</td></tr>")
+    h += _rows("versions", data["versions"])
+    gt_s = sum(c["gt"]["seconds"] for c in cases)
+    rt_s = sum(c["rt"]["seconds"] for c in cases)
+    h.append(f"</table><p class='small'>Suite file {esc(data['suite']['file'])}; started {esc(str(data['started']))}, "
+             f"finished {esc(str(data['finished']))}. GT render time {gt_s:.1f} s in all, real-time shading "
+             f"{1000 * rt_s:.0f} ms in all (one view per call; informative only, not a benchmark).</p>")
+    return "\n".join(h)

@@ -1,0 +1,98 @@
+"""What every page shares: the style sheet, the HTML document around the sections, figures as
+embedded PNGs, the colour of an error cell and the formatting of numbers.
+
+Used by the run report (:mod:`.run_report`), the sweep page (:mod:`.sweep`) and the bench page
+(:mod:`.bench`).
+"""
+from __future__ import annotations
+
+import base64
+import html
+import io
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")  # pages are written without a display
+import matplotlib.pyplot as plt  # noqa: E402
+
+CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em auto;max-width:1200px;color:#222}
+h1{font-size:1.6em} h2{font-size:1.25em;margin-top:2em;border-bottom:1px solid #ddd}
+table{border-collapse:collapse;margin:0.6em 0;font-size:0.9em}
+td,th{border:1px solid #ccc;padding:4px 8px;text-align:right;vertical-align:top}
+th{background:#f4f4f4} td.l,th.l{text-align:left}
+.small{color:#666;font-size:0.85em} .thumbs img{margin:4px;border:1px solid #ccc}
+.thumbs figure{display:inline-block;margin:0 8px 8px 0;text-align:center}
+img{max-width:100%;height:auto}
+"""
+
+esc = html.escape
+
+
+def html_page(title: str, sections) -> str:
+    """The HTML document of ``title`` (plain text, escaped here) and ``sections`` (HTML strings, in order)."""
+    head = (f"<!doctype html><html><head><meta charset='utf-8'><title>{esc(title)}</title>"
+            f"<style>{CSS}</style></head><body>")
+    return "\n".join([head, *sections, "</body></html>"])
+
+
+def figure_png(fig, dpi: int = 110) -> str:
+    """A matplotlib figure as a base64 PNG (cropped to its content); the figure is closed."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return base64.b64encode(buf.getvalue()).decode()
+
+
+def img(alt: str, png_b64: str, attrs: str = "") -> str:
+    """An ``<img>`` embedding a base64 PNG; ``attrs`` are further attributes, written as given."""
+    return f"<img alt='{esc(alt)}'{' ' + attrs if attrs else ''} src='data:image/png;base64,{png_b64}'>"
+
+
+def png_b64(data: bytes) -> str:
+    """PNG bytes (a file's) as the base64 text :func:`img` embeds."""
+    return base64.b64encode(data).decode()
+
+
+def cell_color(rel: float) -> str:
+    """Background of a cell of relative error ``rel``: green (0) -> yellow (5 %) -> red (>= 10 %)."""
+    a = min(abs(rel) / 0.10, 1.0) if math.isfinite(rel) else 0.0
+    r, g = (int(120 + 135 * min(2 * a, 1)), int(220 - 150 * max(2 * a - 1, 0)))
+    return f"rgb({r},{g},120)"
+
+
+def signed_pct(x, digits: int = 2) -> str:
+    """A relative value as a signed percentage (``+1.23%``); ``n/a`` for None or not finite."""
+    if x is None or not math.isfinite(x):
+        return "n/a"
+    return f"{100 * x:+.{digits}f}%"
+
+
+def pct(x, digits: int = 1) -> str:
+    """A fraction as a percentage (``12.3%``); ``n/a`` for None or not finite."""
+    return "n/a" if x is None or not math.isfinite(x) else f"{100 * x:.{digits}f}%"
+
+
+def num(x, spec: str = ".2f") -> str:
+    """``x`` formatted by ``spec``; ``n/a`` for None (how results store NaN) or not finite."""
+    return "n/a" if x is None or not math.isfinite(x) else format(x, spec)
+
+
+def theta_headers(thetas, suffix: str = "") -> list:
+    """Table header cells ``θ=..°`` of the view zeniths ``thetas``."""
+    return [f"<th>θ={t:g}°{suffix}</th>" for t in thetas]
+
+
+def panel_grid(n: int, width: float, height: float):
+    """A figure of ``n`` panels, at most 3 a row, each ``width`` x ``height`` inches; (fig, flat list of axes).
+
+    Panels past ``n`` are hidden.
+    """
+    cols = min(n, 3)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), squeeze=False)
+    flat = [ax for row in axes for ax in row]
+    for ax in flat[n:]:
+        ax.axis("off")
+    return fig, flat[:n]

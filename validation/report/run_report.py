@@ -1,0 +1,75 @@
+"""The run report, ``report.html``: a header with the summary, then each section of :data:`SECTIONS`.
+
+A section is a function ``(data, ctx) -> str | None`` of the results dict and the
+:class:`~.context.ReportContext`: its HTML, or None when the results hold nothing for it (a suite
+without images, Pareto sweep or stability checks, say). The page shows the sections in the order of
+:data:`SECTIONS`; a new section is one function here.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.scoring import Z_RESOLVED
+from ..analysis.summary import rel_error
+from . import accuracy, envmaps, images, ladder, noise, physical, stability, sweep
+from .context import ReportContext
+from .page import esc, html_page
+
+#: The sections of the run report, in the order they appear.
+SECTIONS = (
+    accuracy.env_tables,
+    ladder.ladder_section,
+    physical.physical_section,
+    accuracy.error_plot,
+    accuracy.absolute_plot,
+    images.images_section,
+    sweep.pareto_section,
+    noise.gt_noise_section,
+    stability.stability_section,
+    envmaps.envmaps_section,
+    envmaps.settings_section,
+)
+
+
+def header(data, ctx) -> str:
+    """Title and summary: the size of the suite, the median and largest error, how many the GT resolves."""
+    cases = data["cases"]
+    n_res = sum(1 for c in cases if c["error"]["z"] is not None and abs(c["error"]["z"]) > Z_RESOLVED)
+    rels = np.array([rel_error(c) for c in cases])
+    h = [f"<h1>decorval accuracy report: suite <code>{esc(data['suite']['name'])}</code></h1>",
+         f"<p>{len(cases)} cases ({len(ctx.mats)} materials × {len(ctx.envs)} env maps × {len(ctx.thetas)} θ × "
+         f"{len(ctx.phis)} φ), GT {data['suite']['spp']} spp × {data['suite']['gt_pixels']}² pixels. "
+         f"Median |relative luminance error| {100 * np.nanmedian(np.abs(rels)):.2f}%, "
+         f"max {100 * np.nanmax(np.abs(rels)):.2f}%. {n_res} of {len(cases)} errors are resolved by the GT "
+         f"(|z| &gt; {Z_RESOLVED:g}, z = error / GT standard error); the rest are within GT noise.</p>"]
+    if data.get("finished") is None:
+        h.append("<p><b>This run did not finish; the report shows the cases done so far.</b></p>")
+    return "\n".join(h)
+
+
+def build_report(data: dict, out_path, results_dir=None) -> Path:
+    """Write the HTML report of ``data`` (a results dict) to ``out_path``.
+
+    Parameters
+    ----------
+    data : dict
+        The results, as :func:`validation.records.results.read_results` returns them.
+    out_path : path-like
+        The HTML file to write.
+    results_dir : path-like, optional
+        The directory the paths in the results (the image cases' PNGs) are relative to: the results
+        file's directory. Defaults to the directory of ``out_path``.
+
+    Returns
+    -------
+    Path
+        ``out_path``.
+    """
+    out_path = Path(out_path)
+    ctx = ReportContext.of(data, out_path.parent if results_dir is None else results_dir)
+    body = [header(data, ctx)]
+    body += [s for s in (section(data, ctx) for section in SECTIONS) if s is not None]
+    out_path.write_text(html_page(f"decorval: {data['suite']['name']}", body))
+    return out_path
