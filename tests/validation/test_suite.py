@@ -156,3 +156,15 @@ def test_decor_suite_parses():
     views = named_views()
     lit = [v for v in im.views if views[v].light is not None]
     assert lit and len(lit) < len(im.views)  # with and without the flashlight
+
+
+def test_names_a_suite_may_use_are_built():
+    """Every procedural decor and named view a suite may name is one the cases layer builds."""
+    from validation.cases.decor import procedural
+    from validation.cases.views import named_views
+    from validation.config.names import PROCEDURAL_DECORS, VIEW_NAMES
+    from validation.io.maps import DecorMaps
+    for name in PROCEDURAL_DECORS:
+        maps = procedural(name, res=16)
+        assert isinstance(maps, DecorMaps) and maps.shape == (16, 16), name
+    assert tuple(named_views()) == VIEW_NAMES

@@ -1,13 +1,27 @@
 """Suite files: parsing and validation of everything a user gives, with one clear line per problem.
 
-Holds the suite records (:class:`Suite`, :class:`Case`, :class:`EnvmapSpec`, :class:`DecorSpec`,
-:class:`ImagesSpec`, :class:`PhysicalSpec`), the parser :func:`load_suite` (:mod:`.suite`), the
-``--set``/``--vary``/``--target`` parsers (:mod:`.vary`) and the names a suite may use
-(:mod:`.names`). Every value is checked here, before anything is rendered; nothing here holds
-state between calls.
+Modules:
+
+- :mod:`.suite`: :func:`load_suite`, and the suite file format (every key) in its docstring;
+- :mod:`.specs`: the suite records (:class:`Suite`, :class:`Case`, :class:`EnvmapSpec`,
+  :class:`DecorSpec`, :class:`ImagesSpec`, :class:`PhysicalSpec`) and :class:`SuiteError`;
+- :mod:`.checks`: checkers of single values (numbers, strings, vectors, unknown and missing keys);
+- the parsers of the tables, which :func:`load_suite` composes: :mod:`.options` (top-level keys,
+  ``[sweep]``, ``[settings]``), :mod:`.lighting` (``[[lights]]``, ``[[envmaps]]``),
+  :mod:`.materials` (``[[materials]]`` and their ``physical`` tables; :func:`conductor_names`)
+  and :mod:`.decors` (``[[decors]]``, ``[images]``);
+- :mod:`.vary`: the ``--set``/``--vary``/``--target`` parsers;
+- :mod:`.names`: the names a suite may use for procedural decors and views.
+
+Every value is checked here, before anything is rendered (env maps and decor map folders are
+read while parsing); nothing here holds state between calls.
 
 May import: :mod:`validation.io`, :mod:`validation.records` (the vocabulary of results) and
 :mod:`realtime_model` (its settings, materials and lights); never mitsuba.
 """
-from .suite import (Case, DecorSpec, EnvmapSpec, ImagesSpec, PhysicalSpec, Suite, SuiteError,  # noqa: F401
-                    conductor_names, load_suite)
+from .materials import conductor_names
+from .specs import Case, DecorSpec, EnvmapSpec, ImagesSpec, PhysicalSpec, Suite, SuiteError
+from .suite import load_suite
+
+__all__ = ("Case", "DecorSpec", "EnvmapSpec", "ImagesSpec", "PhysicalSpec", "Suite", "SuiteError",
+           "conductor_names", "load_suite")

@@ -1,0 +1,85 @@
+"""Checkers of single suite values: each returns the value or raises a one-line :class:`SuiteError`.
+
+Every message starts with the suite file and the key (``file`` and ``key`` arguments, the key
+with its table prefix, e.g. ``materials[0].roughness``), so that the user can find the line.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from .specs import SuiteError
+
+
+def number(v, file, key, lo=None, hi=None, hi_open=False, integer=False):
+    """``v`` if it is a finite number (an integer if ``integer``) in ``[lo, hi]`` (``[lo, hi)`` if ``hi_open``)."""
+    ok = isinstance(v, int) if integer else isinstance(v, (int, float))
+    if isinstance(v, bool) or not ok or not math.isfinite(float(v)):
+        raise SuiteError(f"{file}: {key} = {v!r}: expected {'an integer' if integer else 'a number'}")
+    if lo is not None and v < lo or hi is not None and (v >= hi if hi_open else v > hi):
+        rng = f"[{lo}, {hi}{')' if hi_open else ']'}" if hi is not None else f">= {lo}"
+        raise SuiteError(f"{file}: {key} = {v!r}: must be in {rng}")
+    return v
+
+
+def string(v, file, key):
+    """``v`` if it is a non-empty string."""
+    if not isinstance(v, str) or not v:
+        raise SuiteError(f"{file}: {key} = {v!r}: expected a non-empty string")
+    return v
+
+
+def boolean(v, file, key):
+    """``v`` if it is true or false (TOML's, not 0 or 1)."""
+    if not isinstance(v, bool):
+        raise SuiteError(f"{file}: {key} = {v!r}: expected true or false")
+    return v
+
+
+def unknown_keys(table: dict, allowed: set, file, where):
+    """Refuse the first (alphabetically) key of ``table`` not in ``allowed``; ``where`` prefixes it."""
+    extra = sorted(set(table) - allowed)
+    if extra:
+        raise SuiteError(f"{file}: {where}{extra[0]}: unknown key (allowed: {', '.join(sorted(allowed))})")
+
+
+def required(table: dict, keys, file, where):
+    """Refuse the first of ``keys`` missing from ``table``; ``where`` prefixes it."""
+    for req in keys:
+        if req not in table:
+            raise SuiteError(f"{file}: {where}{req}: required key missing")
+
+
+def vec3(v, file, key, lo=None):
+    """``[x, y, z]`` of numbers (each ``>= lo``) as a tuple of floats."""
+    if not isinstance(v, list) or len(v) != 3:
+        raise SuiteError(f"{file}: {key} = {v!r}: expected [x, y, z]")
+    return tuple(float(number(c, file, key, lo)) for c in v)
+
+
+def rgb(v, file, key):
+    """``[r, g, b]``, each in [0, 1], as a tuple of floats."""
+    if not isinstance(v, list) or len(v) != 3:
+        raise SuiteError(f"{file}: {key} = {v!r}: expected [r, g, b] in [0, 1]")
+    return tuple(float(number(c, file, key, 0.0, 1.0)) for c in v)
+
+
+def pair_m(v, file, key, what, lo):
+    """Two lengths in metres (each ``>= lo``) as a tuple of floats; ``what`` names them, e.g. ``[u, v]``."""
+    if not isinstance(v, list) or len(v) != 2:
+        raise SuiteError(f"{file}: {key} = {v!r}: expected {what} in metres")
+    return tuple(float(number(x, file, key, lo)) for x in v)
+
+
+def unique_names(kind: str, items, file):
+    """Refuse the first (alphabetically) name that two of ``items`` share."""
+    names = [x.name for x in items]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise SuiteError(f"{file}: {kind}: duplicate name {sorted(dup)[0]!r}")
+
+
+def beside(text: str, suite: Path) -> Path:
+    """A path as written in the suite: absolute, or relative to the suite file's folder."""
+    p = Path(text)
+    return p if p.is_absolute() else (suite.parent / p).resolve()

@@ -1,0 +1,107 @@
+"""Image cases: ``[[decors]]`` (decor materials as maps) and ``[images]`` (decor x envmap x view).
+
+A decor's map folder is read when the suite is parsed, so that a bad map fails before anything
+renders; the procedural decors are made later (:mod:`validation.cases.decor`).
+"""
+from __future__ import annotations
+
+from ..io.errors import InputError
+from .checks import beside, number, pair_m, required, rgb, string, unknown_keys
+from .materials import conductor_names
+from .names import PROCEDURAL_DECORS, VIEW_NAMES
+from .specs import DecorSpec, ImagesSpec, SuiteError
+
+
+def load_decors(items, f) -> dict:
+    """``[[decors]]`` (optional): ``{name: DecorSpec}``."""
+    if not isinstance(items, list):
+        raise SuiteError(f"{f}: decors: expected an array of tables [[decors]]")
+    out = {}
+    for i, d in enumerate(items):
+        k = f"decors[{i}]."
+        unknown_keys(d, {"name", "procedural", "resolution", "seed", "maps", "repeat_m", "height_scale_m",
+                         "base_color", "roughness", "metallic", "conductor"}, f, k)
+        required(d, ("name",), f, k)
+        name = string(d["name"], f, k + "name")
+        if ("procedural" in d) == ("maps" in d):
+            raise SuiteError(f"{f}: {k[:-1]}: give exactly one of procedural "
+                             f"(one of {', '.join(PROCEDURAL_DECORS)}) or maps (a folder)")
+        uniform = _uniform(d, f, k)
+        cond = d.get("conductor")
+        if cond is not None:
+            cond = string(cond, f, k + "conductor")
+            if cond not in conductor_names():
+                raise SuiteError(f"{f}: {k}conductor = {cond!r}: not a measured conductor of Mitsuba")
+        out[name] = (_procedural(d, name, cond, f, k) if "procedural" in d
+                     else _folder(d, name, uniform, cond, f, k))
+    return out
+
+
+def _uniform(d: dict, f, k) -> tuple:
+    """The uniform fallbacks of one decor: ``((key, value), ...)`` for the maps its folder may lack."""
+    uniform = []
+    if "base_color" in d:
+        uniform.append(("base_color", rgb(d["base_color"], f, k + "base_color")))
+    for key in ("roughness", "metallic"):
+        if key in d:
+            uniform.append((key, float(number(d[key], f, k + key, 0.0, 1.0))))
+    return tuple(uniform)
+
+
+def _procedural(d: dict, name: str, cond, f, k) -> DecorSpec:
+    """A procedural decor (its maps are made when rendered)."""
+    proc = string(d["procedural"], f, k + "procedural")
+    if proc not in PROCEDURAL_DECORS:
+        raise SuiteError(f"{f}: {k}procedural = {proc!r}: allowed: {', '.join(PROCEDURAL_DECORS)}")
+    res = int(number(d.get("resolution", 256), f, k + "resolution", 8, 4096, integer=True))
+    seed = int(number(d.get("seed", 1), f, k + "seed", 0, integer=True))
+    return DecorSpec(name, proc, res, seed, conductor=cond)
+
+
+def _folder(d: dict, name: str, uniform: tuple, cond, f, k) -> DecorSpec:
+    """A decor of user maps; the folder is read here."""
+    from ..io.maps import load_maps
+    folder = beside(string(d["maps"], f, k + "maps"), f)
+    if not folder.is_dir():
+        raise SuiteError(f"{f}: {k}maps = {d['maps']!r}: no such folder ({folder})")
+    rep = pair_m(d.get("repeat_m", [0.3, 0.3]), f, k + "repeat_m", "[u, v]", 1e-4)
+    hs = d.get("height_scale_m")
+    hs = None if hs is None else float(number(hs, f, k + "height_scale_m", 0.0))
+    spec = DecorSpec(name, None, 256, 1, folder, rep, hs, uniform, cond)
+    try:  # read the maps now: sizes, channels, missing values
+        load_maps(spec.maps, spec.name, spec.repeat_m, dict(spec.uniform), spec.height_scale_m)
+    except (ValueError, InputError) as exc:
+        raise SuiteError(f"{f}: {k}maps: {exc}") from None
+    return spec
+
+
+def load_images(tab, decors: dict, envs: list, f):
+    """``[images]`` (optional): the ImagesSpec, or None.
+
+    Its names refer to ``decors`` (or the procedural decors), ``envs`` and the named views.
+    """
+    if tab is None:
+        return None
+    if not isinstance(tab, dict):
+        raise SuiteError(f"{f}: images: expected a table [images]")
+    unknown_keys(tab, {"decors", "envmaps", "views", "width", "spp", "table_size_m", "noise_target"}, f,
+                 "images.")
+
+    def names(key, allowed, what):
+        v = tab.get(key)
+        if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
+            raise SuiteError(f"{f}: images.{key}: expected a non-empty list of {what} "
+                             f"(allowed: {', '.join(allowed)})")
+        bad = [x for x in v if x not in allowed]
+        if bad:
+            raise SuiteError(f"{f}: images.{key}: {bad[0]!r} is not one of {', '.join(allowed)}")
+        return tuple(v)
+    ds = names("decors", list(dict.fromkeys([*decors, *PROCEDURAL_DECORS])), "decors")
+    specs = tuple(decors[d] if d in decors else DecorSpec(d, d) for d in ds)
+    ev = names("envmaps", [e.name for e in envs], "[[envmaps]] names")
+    vw = names("views", list(VIEW_NAMES), "named views")
+    width = int(number(tab.get("width", 96), f, "images.width", 8, 4096, integer=True))
+    spp = int(number(tab.get("spp", 256), f, "images.spp", 2, integer=True))
+    ts = pair_m(tab.get("table_size_m", [1.2, 0.7]), f, "images.table_size_m", "[width, depth]", 0.01)
+    target = float(number(tab.get("noise_target", 0.05), f, "images.noise_target", 1e-4, 1.0))
+    return ImagesSpec(specs, tuple(e for e in envs if e.name in ev), vw, width, spp, ts, target)

@@ -1,0 +1,59 @@
+"""How a suite is run: its top-level keys, ``[sweep]`` and ``[settings]``."""
+from __future__ import annotations
+
+from realtime_model.pipeline import RealtimeSettings
+
+from ..io.errors import InputError
+from .checks import boolean, number, required, string, unknown_keys
+from .specs import SuiteError
+from .vary import parse_vary
+
+
+def load_top_level(data: dict, f) -> dict:
+    """The top-level scalars and ``pareto`` as :class:`Suite` keyword arguments.
+
+    Also refuses unknown top-level keys and missing required tables, before any table is read.
+    """
+    unknown_keys(data, {"name", "spp", "gt_pixels", "ladder", "pareto", "physical", "settings", "envmaps",
+                        "lights", "materials", "sweep", "decors", "images", "stability"}, f, "")
+    required(data, ("name", "spp", "envmaps", "materials", "sweep"), f, "")
+    name = string(data["name"], f, "name")
+    spp = number(data["spp"], f, "spp", lo=2, integer=True)
+    gt_pixels = number(data.get("gt_pixels", 32), f, "gt_pixels", lo=4, hi=1024, integer=True)
+    ladder = boolean(data.get("ladder", True), f, "ladder")
+    stability = boolean(data.get("stability", False), f, "stability")
+    physical = boolean(data.get("physical", True), f, "physical")
+    pareto = data.get("pareto", [])
+    if not isinstance(pareto, list) or not all(isinstance(x, str) for x in pareto):
+        raise SuiteError(f"{f}: pareto = {pareto!r}: expected a list of \"KEY=V1,V2,...\" strings")
+    try:
+        pareto = tuple((k, tuple(v)) for k, v in parse_vary(pareto))
+    except InputError as exc:  # the same syntax as --vary, reported as the suite's key
+        raise SuiteError(f"{f}: pareto: {str(exc).removeprefix('--vary ')}") from None
+    return dict(name=name, spp=int(spp), gt_pixels=int(gt_pixels), ladder=ladder, stability=stability,
+                physical=physical, pareto=pareto)
+
+
+def load_sweep(sw, f) -> tuple:
+    """``[sweep]``: the view angles ``(theta_deg, phi_deg)``, tuples of floats (phi defaults to 0)."""
+    if not isinstance(sw, dict):
+        raise SuiteError(f"{f}: sweep: expected a table [sweep]")
+    unknown_keys(sw, {"theta_deg", "phi_deg"}, f, "sweep.")
+    angles = {}
+    for key, hi in (("theta_deg", 90.0), ("phi_deg", None)):
+        v = sw.get(key, [0.0] if key == "phi_deg" else None)
+        if not isinstance(v, list) or not v:
+            raise SuiteError(f"{f}: sweep.{key}: expected a non-empty list of degrees")
+        angles[key] = tuple(float(number(a, f, f"sweep.{key}", 0.0 if hi else None, hi, hi_open=True))
+                            for a in v)
+    return angles["theta_deg"], angles["phi_deg"]
+
+
+def load_settings(tab, f) -> RealtimeSettings:
+    """``[settings]``: the real-time model's knobs (:meth:`RealtimeSettings.from_dict` checks them)."""
+    if not isinstance(tab, dict):
+        raise SuiteError(f"{f}: settings: expected a table [settings]")
+    try:
+        return RealtimeSettings.from_dict(tab)
+    except (TypeError, ValueError) as exc:
+        raise SuiteError(f"{f}: settings.{exc}") from None
