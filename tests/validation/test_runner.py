@@ -18,19 +18,13 @@ def test_outliers_of_the_exact_step_get_an_independent_gt(tmp_path, suite_toml):
     y = gt["luminance"]
     rgb = np.asarray(gt["rgb"])
 
-    def exact(scale, z):
-        return [{"step": "gt", "rgb": list(rgb)},
-                {"step": "exact", "rgb": list(rgb * scale), "stderr": [0.0, 0.0, 0.0], "z": z}]
+    def confirm(scale, z):
+        """The independent GT's verdict on an exact step of ``scale`` times the GT with the given z."""
+        return runner.confirmation(case, list(rgb * scale), [0.0, 0.0, 0.0], z)
 
-    inside = exact(1.0, 2.5)  # within 3: nothing to confirm
-    runner._confirm_exact(case, inside)
-    assert "confirm" not in inside[1]
+    assert confirm(1.0, 2.5) is None  # within 3: nothing to confirm
     # a true bias of 20 sigma shows up again in an independent render ...
-    biased = exact(1.0 + 20 * se_y / y, 20.0)
-    runner._confirm_exact(case, biased)
-    c = biased[1]["confirm"]
+    c = confirm(1.0 + 20 * se_y / y, 20.0)
     assert c["seed"] != gt["seed"] and abs(c["z"]) > 10
     # ... an outlier of noise does not: the value equals the first GT, the second GT is independent
-    noisy = exact(1.0, 3.4)
-    runner._confirm_exact(case, noisy)
-    assert abs(noisy[1]["confirm"]["z"]) < 5
+    assert abs(confirm(1.0, 3.4)["z"]) < 5

@@ -1,12 +1,13 @@
 """Angle cases: one material seen from one direction under one environment, as GT and as the real-time model.
 
-:class:`AngleCases` turns a :class:`validation.config.Case` into its results record: the GT of the
-patch (:class:`validation.gt.scene.AngleRender`, through the GT cache), the real-time value at the
-patch centre (:class:`validation.cases.harness.RealtimeHarness`), the errors
+:class:`AngleCases` turns a :class:`validation.config.Case` into its results record
+(:class:`validation.records.angle.CaseRecord`): the GT of the patch
+(:class:`validation.gt.scene.AngleRender`, through the GT cache), the real-time value at the patch
+centre (:class:`validation.cases.harness.RealtimeHarness`), the errors
 (:mod:`validation.analysis.scoring`), the exact diffuse term, the physical counterpart
 (:mod:`validation.gt.physical`) and the approximation ladder (:mod:`validation.cases.ladder`). It
 holds what is computed once per env map: the precomputation, the exact irradiance, the Monte Carlo
-sampler and the display exposure.
+sampler, the display exposure and the env map's record.
 """
 from __future__ import annotations
 
@@ -24,12 +25,13 @@ from ..analysis.scoring import Z_RESOLVED, display_record, error_record
 from ..config import Case, Suite
 from ..gt import physical as _phys
 from ..gt.scene import AngleRender, case_seed, decor_bsdf_dict, render_cached
+from ..records.angle import CaseRecord, EnvmapRecord, GTRecord, MaterialParams, RTRecord
 from ..reference.fresnel import grazing_fresnel_table
 from ..reference.monte_carlo import EnvSampler
 from ..reference.quadrature import exact_irradiance_up
 from .harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx
 from .image import envmap_thumbnail_png
-from .ladder import case_ladder
+from .ladder import ladder_steps
 
 #: View zeniths of the report's Fresnel table (Schlick against exact, per material).
 GRAZING_THETAS = (80.0, 85.0, 89.0, 89.9)
@@ -46,11 +48,6 @@ def gt_request(suite: Suite, case: Case, seed: int, spp: int | None = None, bsdf
 def _channels(env) -> np.ndarray:
     """The (H, W, 3) float64 texels of an :class:`realtime_model.envmap.Equirect`."""
     return np.stack([np.asarray(c, np.float64) for c in env.channels], -1).reshape(env.height, env.width, 3)
-
-
-def _gt_json(gt, cached: bool) -> dict:
-    return {"rgb": gt.rgb, "stderr": gt.stderr, "luminance": gt.luminance, "stderr_luminance": gt.stderr_luminance,
-            "spp": gt.spp, "pixels": gt.pixels, "seconds": gt.seconds, "seed": gt.seed, "cached": cached}
 
 
 class AngleCases:
@@ -85,17 +82,19 @@ class AngleCases:
         if env.name not in self._exact_E:
             self._exact_E[env.name] = exact_irradiance_up(pre.env)
             self._samplers = {env.name: EnvSampler.build(pre.env)} if self.suite.ladder else {}
-            info = {"name": env.name, "file": str(env.file), "rotation_deg": env.rotation_deg,
-                    "width": pre.env.width, "height": pre.env.height, "precompute_seconds": pre.seconds,
-                    "display_exposure": self.display_exposure(env),
-                    "thumbnail_png": base64.b64encode(envmap_thumbnail_png(_channels(pre.env))).decode()}
-            if self.with_ldr:
-                info["ldr_capture"] = dataclasses.asdict(self.harness.ldr_precomputed(env)[1])
-            self.envmaps.append(info)
+            ldr = dataclasses.asdict(self.harness.ldr_precomputed(env)[1]) if self.with_ldr else None
+            self.envmaps.append(EnvmapRecord(
+                env.name, str(env.file), env.rotation_deg, pre.env.width, pre.env.height, pre.seconds,
+                self.display_exposure(env), base64.b64encode(envmap_thumbnail_png(_channels(pre.env))).decode(),
+                ldr).to_json())
         return pre
 
     def record(self, case: Case) -> dict:
-        """GT, real-time value and errors of one case, as its results record."""
+        """GT, real-time value and errors of one case, as its results table (:meth:`case_record`'s JSON)."""
+        return self.case_record(case).to_json()
+
+    def case_record(self, case: Case) -> CaseRecord:
+        """GT, real-time value and errors of one case, with its physical counterpart and ladder as the suite asks."""
         env, m = case.envmap, case.material
         pre = self.ensure_env(env)
         s = self.suite.settings
@@ -109,29 +108,30 @@ class AngleCases:
         diffuse_exact = [(1.0 - m.metallic) * c / np.pi * e for c, e in zip(m.base_color, self._exact_E[env.name])]
         err["sh_diffuse_rel"] = (float(luminance(np.subtract(rt.diffuse, diffuse_exact)) / gt.luminance)
                                  if gt.luminance > 0 else None)
-        record = {
-            "material": m.name,
-            "material_params": {"base_color": list(m.base_color), "roughness": m.roughness, "metallic": m.metallic},
-            "envmap": env.name, "theta_deg": case.theta_deg, "phi_deg": case.phi_deg,
-            "gt": _gt_json(gt, cached),
-            "rt": {"rgb": rt.rgb, "diffuse": rt.diffuse, "specular": rt.specular, "lights": rt.lights,
-                   "seconds": rt.seconds, "settings": s.as_dict()},
-            "reference": {"diffuse_rgb": diffuse_exact},
-            "error": err,
-        }
         spec = self.suite.physical_spec(m.name)
-        if spec is not None:
-            record["physical"] = self._physical(case, spec, gt, rt, seed)
-        if self.suite.ladder:
-            rt_ldr = None
-            if self.with_ldr:
-                rt_ldr = self.harness.shade(self.harness.ldr_precomputed(env)[0], m, case.theta_deg, case.phi_deg,
-                                            env.lights)
-            record["ladder"] = case_ladder(pre, self._samplers[env.name], m, case.theta_deg, case.phi_deg, gt,
-                                           diffuse_exact, rt, seed, rt_ldr)
-            self._confirm_exact(case, record["ladder"])
-            record["error"]["marginal"] = marginal(record["ladder"])
-        return record
+        physical = self._physical(case, spec, gt, rt, seed) if spec is not None else None
+        ladder = self._ladder(case, pre, gt, diffuse_exact, rt, seed) if self.suite.ladder else None
+        if ladder is not None:
+            err["marginal"] = marginal([st.to_json() for st in ladder])
+        return CaseRecord(m.name, MaterialParams(tuple(m.base_color), m.roughness, m.metallic), env.name,
+                          case.theta_deg, case.phi_deg, GTRecord.of(gt, cached), RTRecord.of(rt, s.as_dict()),
+                          {"diffuse_rgb": diffuse_exact}, err, physical, ladder)
+
+    def _ladder(self, case: Case, pre, gt, diffuse_exact, rt, seed: int) -> tuple:
+        """The case's approximation ladder, its exact step confirmed by a second GT if it is an outlier."""
+        env, m = case.envmap, case.material
+        rt_ldr = None
+        if self.with_ldr:
+            rt_ldr = self.harness.shade(self.harness.ldr_precomputed(env)[0], m, case.theta_deg, case.phi_deg,
+                                        env.lights)
+        steps = ladder_steps(pre, self._samplers[env.name], m, case.theta_deg, case.phi_deg, gt, diffuse_exact, rt,
+                             seed, rt_ldr)
+        for i, st in enumerate(steps):
+            if st.step == "exact":
+                confirm = self.confirmation(case, st.rgb, st.stderr, st.z)
+                if confirm is not None:
+                    steps[i] = dataclasses.replace(st, confirm=confirm)
+        return tuple(steps)
 
     def _physical(self, case: Case, spec, gt, rt, seed: int) -> dict:
         """GT of the physical counterpart (same seed as the model's GT), and the model error against it.
@@ -159,21 +159,20 @@ class AngleCases:
                                                        m.base_color, m.metallic, spec.ior, eta, k)
         return rec
 
-    def _confirm_exact(self, case: Case, ladder: list) -> None:
+    def confirmation(self, case: Case, rgb, stderr, z) -> dict | None:
         """Re-render the GT of a case whose exact step is beyond Z_RESOLVED, with an independent seed.
 
         Among hundreds of cases a few |z| > 3 are expected from noise alone (0.27 % each); a convention
         or estimator bug shows up again in an independent render, noise does not. The second render
-        is recorded beside the first (``exact.confirm``), never in its place.
+        is recorded beside the first (``exact.confirm``), never in its place; None when not needed.
         """
-        ex = next((st for st in ladder if st["step"] == "exact"), None)
-        if ex is None or ex.get("z") is None or abs(ex["z"]) <= Z_RESOLVED:
-            return
+        if z is None or abs(z) <= Z_RESOLVED:
+            return None
         seed = case_seed("confirm", self.suite.name, *case.key)
         g, _ = render_cached(self.gt_cache, gt_request(self.suite, case, seed))
-        se = float(luminance(ex["stderr"]))
-        ex["confirm"] = {"seed": seed, "gt_luminance": g.luminance, "gt_stderr_luminance": g.stderr_luminance,
-                         "z": (float(luminance(ex["rgb"])) - g.luminance) / float(np.hypot(se, g.stderr_luminance))}
+        se = float(luminance(stderr))
+        return {"seed": seed, "gt_luminance": g.luminance, "gt_stderr_luminance": g.stderr_luminance,
+                "z": (float(luminance(rgb)) - g.luminance) / float(np.hypot(se, g.stderr_luminance))}
 
     def cost(self, case: Case) -> dict:
         """The measured cost of the real-time model on a case's env map: precompute and shading 1 Mpx (ms)."""

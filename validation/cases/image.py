@@ -33,6 +33,7 @@ from ..gt.scene import case_seed
 from ..io.exr import write_exr_rgb
 from ..io.maps import DecorMaps
 from ..io.png import png_bytes
+from ..records.image import ImageRecord
 from .views import View
 
 
@@ -104,7 +105,8 @@ def _write(out_dir: Path, stem: str, gt, rt, gt_se, exposure: float) -> dict:
 
 def run_image_case(case: ImageCase, screen: Screen, width_px: int, spp: int, seed: int, pre, exposure: float,
                    out_dir: Path, cache=None, physical: bool = False, conductor: str | None = None) -> dict:
-    """Render both sides, score them, write ``images/<decor>__<env>__<view>_{gt,rt,gt_stderr}.exr`` (and PNGs)."""
+    """Render both sides, score them, write ``images/<decor>__<env>__<view>_{gt,rt,gt_stderr}.exr`` (and PNGs);
+    the case's results table (:class:`validation.records.image.ImageRecord`'s JSON)."""
     t0 = time.perf_counter()
     req = case.render(screen, width_px, spp, seed, conductor)
     g1, cached = render_gt_cached(cache, req)
@@ -129,12 +131,9 @@ def run_image_case(case: ImageCase, screen: Screen, width_px: int, spp: int, see
                 "model_error": image_metrics(pg["gt"], gt, np.hypot(pg["gt_stderr"], gt_se), exposure),
                 "total_error": image_metrics(pg["gt"], rt, pg["gt_stderr"], exposure)}
     light = case.view.light
-    return {"decor": case.decor.name, "envmap": case.envmap.name, "view": case.view.name,
-            "eye": list(case.view.eye), "light": None if light is None else {
-                "position": list(light.position), "target": list(light.target), "intensity": list(light.intensity),
-                "cutoff_angle": light.cutoff_angle, "beam_width": light.beam_width},
-            "width": W, "height": H, "spp": int(spp), "seed": int(seed), "exposure": float(exposure),
-            "gt_seconds": t1 - t0, "rt_seconds": t2 - t1, "gt_cached": cached,
-            "metrics": image_metrics(gt, rt, gt_se, exposure),
-            "noise_floor": image_metrics(gt, g2["gt"], np.hypot(gt_se, g2["gt_stderr"]), exposure),
-            "physical": phys, "files": files}
+    return ImageRecord(
+        case.decor.name, case.envmap.name, case.view.name, tuple(case.view.eye), None if light is None else {
+            "position": list(light.position), "target": list(light.target), "intensity": list(light.intensity),
+            "cutoff_angle": light.cutoff_angle, "beam_width": light.beam_width},
+        W, H, int(spp), int(seed), float(exposure), t1 - t0, t2 - t1, cached, image_metrics(gt, rt, gt_se, exposure),
+        image_metrics(gt, g2["gt"], np.hypot(gt_se, g2["gt_stderr"]), exposure), phys, files).to_json()

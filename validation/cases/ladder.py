@@ -31,8 +31,10 @@ from realtime_model._dr import Array3f
 from realtime_model.microfacet import base_color_to_F0
 from realtime_model.tone_mapping import luminance
 
+from ..records.angle import LadderStep
 from ..reference.monte_carlo import EnvSampler, specular_mc
 from ..reference.quadrature import specular_albedo_quadrature
+
 #: The exact step's Monte Carlo error is driven below this fraction of the GT standard error.
 MC_NOISE_FRACTION = 0.5
 #: Bounds on the Monte Carlo sample pairs of the exact step.
@@ -55,7 +57,15 @@ def exact_specular(sampler: EnvSampler, wo, material: _pipe.Material, gt_stderr_
 
 def case_ladder(pre: _pipe.Precomputed, sampler: EnvSampler, material: _pipe.Material, theta_deg: float,
                 phi_deg: float, gt, diffuse_exact, rt, seed: int = 0, rt_ldr=None) -> list:
-    """The ladder records ``{step, rgb, rel_error}`` (plus ``stderr``, ``z`` for ``exact``) of one case.
+    """The ladder of one case as its results tables ``{step, rgb, rel_error}`` (plus ``stderr``, ``pairs``,
+    ``z`` for ``exact``): the JSON of :func:`ladder_steps`, which takes the same arguments."""
+    return [st.to_json() for st in ladder_steps(pre, sampler, material, theta_deg, phi_deg, gt, diffuse_exact, rt,
+                                                seed, rt_ldr)]
+
+
+def ladder_steps(pre: _pipe.Precomputed, sampler: EnvSampler, material: _pipe.Material, theta_deg: float,
+                 phi_deg: float, gt, diffuse_exact, rt, seed: int = 0, rt_ldr=None) -> list:
+    """The :class:`~validation.records.angle.LadderStep` records of one case.
 
     ``rt_ldr`` is the real-time result lit by the LDR-captured map (the ``ldr_capture`` step), or None.
     """
@@ -86,13 +96,12 @@ def case_ladder(pre: _pipe.Precomputed, sampler: EnvSampler, material: _pipe.Mat
     y_gt = float(gt.luminance)
     out = []
     for name, rgb in values:
-        rec = {"step": name, "rgb": [float(x) for x in rgb],
-               "rel_error": (float(luminance(rgb)) - y_gt) / y_gt if y_gt > 0 else None}
+        rel = (float(luminance(rgb)) - y_gt) / y_gt if y_gt > 0 else None
+        mc = {}
         if name == "exact":
             # luminance of the channel errors: an upper bound of the luminance's error (triangle inequality)
             se_y = float(luminance(spec_se))
-            rec["stderr"] = [float(x) for x in spec_se]
-            rec["pairs"] = int(pairs)
-            rec["z"] = (float(luminance(rgb)) - y_gt) / float(np.hypot(se_y, gt.stderr_luminance))
-        out.append(rec)
+            mc = {"stderr": tuple(float(x) for x in spec_se), "pairs": int(pairs),
+                  "z": (float(luminance(rgb)) - y_gt) / float(np.hypot(se_y, gt.stderr_luminance))}
+        out.append(LadderStep(name, tuple(float(x) for x in rgb), rel, **mc))
     return out

@@ -1,54 +1,105 @@
 """``results.json``: the raw, versioned record of a run, written after every finished case.
 
-Layout (``schema_version`` 1)::
+Its layout is the JSON Schema (draft 2020-12) ``results.schema.json`` beside this module; the
+records in it are typed by :mod:`.angle` (``cases``, ``envmaps``) and :mod:`.image` (``images``).
+In short: the suite, the versions of the code and libraries, the real-time and GT settings, one
+record per env map, the start and end times, one record per angle case (GT, real-time value and
+terms, exact diffuse term, errors, and with the suite's options the physical counterpart and the
+approximation ladder), one per image case, and the summaries (accuracy and cost, GT noise, image
+noise, the Pareto sweep, the stability checks). ``finished`` is null until the run is complete.
 
-    {
-      "schema_version": 1,
-      "suite": {"name", "file", "spp", "gt_pixels"},
-      "versions": {"decorval", "mitsuba", "drjit", "numpy", "python"},
-      "settings": {... real-time settings ...},
-      "gt_settings": {"integrator", "pixels", "patch_half_size", "sampler"},
-      "envmaps": [{"name", "file", "rotation_deg", "width", "height", "precompute_seconds"}],
-      "started": ISO time, "finished": ISO time or null,
-      "cases": [{
-          "material": name, "material_params": {"base_color", "roughness", "metallic"},
-          "envmap": name, "theta_deg", "phi_deg",
-          "gt": {"rgb", "stderr", "luminance", "stderr_luminance", "spp", "pixels", "seconds", "seed"},
-          "rt": {"rgb", "diffuse", "specular", "seconds", "settings"},
-          "reference": {"diffuse_rgb"},      # exact diffuse term (float64 quadrature of E)
-          "error": {"rel": {"luminance", "rgb"}, "abs": {"luminance", "rgb"}, "z", "gt_rel_stderr",
-                    "sh_diffuse_rel",      # part of rel.luminance due to the SH diffuse term
-                    "marginal": {step: change of rel error}},   # with the ladder
-          "ladder": [{"step", "rgb", "rel_error"}, ...]      # suites with ladder = true;
-                    # steps gt, exact (+ stderr, pairs, z), sh_diffuse, dp_filtered, split_sum, lut_storage
-      }, ...]
-    }
+Beside it, ``cases.jsonl`` (and ``images.jsonl``) gets one line per case the moment the case is
+finished (append-only, so a long run loses nothing), while ``results.json`` is rewritten atomically
+(:func:`validation.io.files.write_json`) every few seconds and at the end; an interrupted run leaves
+the last complete state of both on disk.
 
-Beside it, ``cases.jsonl`` gets one line per case the moment the case is
-finished (append-only, so a long run loses nothing), while ``results.json`` is
-rewritten atomically (:func:`validation.io.files.write_json`) every few seconds and at the
-end; an interrupted run leaves the last complete state of both on disk.
+Versions: 2 added the env maps' ``thumbnail_png``, the image cases' ``files.gt_png``, ``rt_png`` and
+``error_png`` and the angle cases' ``physical.fresnel_grazing``. :func:`read_results` reads both:
+a version-1 file is validated against the same schema with those keys optional (and
+``schema_version`` 1), and returned as it is, without them.
 """
 from __future__ import annotations
 
 import json
+from functools import lru_cache
+from importlib import resources
 from pathlib import Path
 
 from ..io.errors import InputError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+#: The versions :func:`read_results` reads.
+READABLE_VERSIONS = (1, 2)
+#: The keys each ``$def`` of the schema gained in version 2 (optional when reading version 1).
+ADDED_IN_2 = {"envmap": ("thumbnail_png",), "image_files": ("gt_png", "rt_png", "error_png"),
+              "physical": ("fresnel_grazing",)}
+#: Longest message of a schema error in :func:`read_results`'s one line (the instance can be a whole table).
+MESSAGE_CHARS = 200
+
+
+@lru_cache(maxsize=None)
+def _schema_text() -> str:
+    return resources.files(__package__).joinpath("results.schema.json").read_text()
+
+
+def results_schema(version: int = SCHEMA_VERSION) -> dict:
+    """The JSON Schema of ``results.json`` (a fresh copy); for ``version`` 1, the keys of :data:`ADDED_IN_2`
+    are optional and ``schema_version`` is 1."""
+    if version not in READABLE_VERSIONS:
+        raise ValueError(f"results schema version {version!r}: allowed: {READABLE_VERSIONS}")
+    schema = json.loads(_schema_text())
+    if version == 1:
+        schema["properties"]["schema_version"] = {"const": 1}
+        for name, keys in ADDED_IN_2.items():
+            d = schema["$defs"][name]
+            d["required"] = [k for k in d["required"] if k not in keys]
+    return schema
+
+
+@lru_cache(maxsize=None)
+def _validator(version: int):
+    from jsonschema import Draft202012Validator
+    return Draft202012Validator(results_schema(version))
+
+
+def _json_path(error) -> str:
+    return "$" + "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in error.absolute_path)
+
+
+def schema_error(data, version: int = SCHEMA_VERSION) -> str | None:
+    """``"<JSON path>: <message>"`` of the first error (jsonschema's best match) of ``data`` against the
+    schema of ``version``, or None if it is valid.
+    """
+    from jsonschema.exceptions import best_match
+    error = best_match(_validator(version).iter_errors(data))
+    if error is None:
+        return None
+    msg = " ".join(error.message.split())
+    if len(msg) > MESSAGE_CHARS:  # the instance comes first, what is wrong with it last: keep both ends
+        msg = msg[:MESSAGE_CHARS // 3] + " ... " + msg[-(2 * MESSAGE_CHARS // 3):]
+    return f"{_json_path(error)}: {msg}"
 
 
 def read_results(path) -> dict:
-    """Read a results file; raise ``ValueError`` (one line) if it is not a results file of this schema."""
+    """Read a results file of schema version 1 or 2; raise :class:`~validation.io.errors.InputError`, one
+    line naming the file, if it is not one (with the JSON path and message of the first schema error)."""
     path = Path(path)
     try:
         data = json.loads(path.read_text())
     except FileNotFoundError:
         raise InputError(f"{path}: no such results file") from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{path}: not valid JSON ({exc})") from None
-    if not isinstance(data, dict) or data.get("schema_version") != SCHEMA_VERSION:
-        raise InputError(f"{path}: schema_version: expected {SCHEMA_VERSION}, got "
-                         f"{data.get('schema_version') if isinstance(data, dict) else None!r}")
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not valid JSON ({' '.join(str(exc).split())})") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: not a results file (a JSON object with schema_version expected, "
+                         f"got a {type(data).__name__})")
+    if data.get("kind") == "sweep":
+        raise InputError(f"{path}: a sweep (sweep.json), not the results of a run")
+    version = data.get("schema_version")
+    if isinstance(version, bool) or version not in READABLE_VERSIONS:
+        raise InputError(f"{path}: schema_version {version!r}: this decorval reads results of schema version "
+                         f"{' or '.join(map(str, READABLE_VERSIONS))}")
+    error = schema_error(data, version)
+    if error is not None:
+        raise InputError(f"{path}: not a valid results file (schema version {version}): {error}")
     return data

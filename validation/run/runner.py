@@ -46,7 +46,8 @@ def _image_key(r: dict) -> tuple:
 
 
 class SuiteRunner:
-    """One run of a suite into an output directory (layout: :mod:`validation.records.results`)."""
+    """One run of a suite into an output directory (layout: :mod:`validation.records.results` and its schema;
+    the records of the cases are built by :mod:`validation.cases` as :mod:`validation.records` types)."""
 
     def __init__(self, suite: Suite, out_dir, progress=sys.stderr, gt_cache=None, resume: bool = True):
         """``gt_cache``: a :class:`validation.gt.cache.GTCache` to reuse GT renders from, or None.
