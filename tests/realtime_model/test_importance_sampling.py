@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 
 from realtime_model import importance_sampling as IS
-from realtime_model import microfacet as mf
 from realtime_model._dr import Array3f, Float, UInt32
 
 

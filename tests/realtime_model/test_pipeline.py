@@ -4,7 +4,6 @@ import math
 import numpy as np
 import pytest
 
-from realtime_model import envmap as E
 from realtime_model import pipeline as P
 from realtime_model._dr import Array3f, Float, dr
 from realtime_model.lights import SpotLight

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from realtime_model import envmap, sh_irradiance as sh
-from realtime_model._dr import Array3f, Float
+from realtime_model._dr import Array3f
 
 
 def test_basis_constants_are_rh01():

@@ -1,5 +1,4 @@
 """Split sum: BRDF LUT against float64 quadrature and furnace identities; prefiltered radiance."""
-import math
 
 import numpy as np
 import pytest

@@ -9,7 +9,7 @@ from realtime_model import envmap
 from validation.cli import main
 from validation.reference.quadrature import exact_first_sum, specular_albedo_quadrature
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def test_specular_albedo_rgb_is_F0_A_plus_B():

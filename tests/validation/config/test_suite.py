@@ -5,7 +5,7 @@ import pytest
 
 from validation.config import SuiteError, load_suite
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 GOOD = """
 name = "t"
 spp = 16

@@ -22,7 +22,7 @@ from validation.records.image import ImageRecord
 from validation.records.results import ADDED_IN_2, SCHEMA_VERSION, read_results, results_schema, schema_error
 from validation.records.vocabulary import LADDER_STEPS
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _run(suite: Path, out: Path, *extra) -> dict:

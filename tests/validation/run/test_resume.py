@@ -12,7 +12,7 @@ import pytest
 
 from validation.io.files import non_finite_paths
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 #: Keys whose values are measured times or dates: they differ between runs by nature.
 TIMING_KEYS = {"seconds", "started", "finished", "precompute_seconds", "precompute_ms", "shade_ms_per_mpx",
                "frame_ms", "gt_seconds", "rt_seconds", "resumed", "cached", "gt_cached"}
@@ -84,7 +84,6 @@ def test_non_finite_values_are_found():
 
 
 def test_a_run_that_produces_nan_fails(suite, tmp_path, monkeypatch, capsys):
-    from validation.run import runner
     from validation.cli import main
     from validation.cases.angle import AngleCases
     real = AngleCases.record

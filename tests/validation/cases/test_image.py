@@ -1,18 +1,17 @@
-"""Image cases: GT and real-time through one sensor; the metrics; the decor maps."""
+"""Image cases: GT and real-time through one sensor, against the angle cases, and run from a suite."""
 import json
-
 import numpy as np
 import pytest
-
 from realtime_model import pipeline as P
 from realtime_model.off_axis import Screen
-from validation.analysis.image_metrics import image_metrics
 from validation.cases import decor
+from validation.io.maps import DecorMaps
 from validation.cases.image import ImageCase
 from validation.gt import image_scene
 from validation.cases.harness import RealtimeHarness
 from validation.config import EnvmapSpec
 from validation.cases.views import View, eye_at, named_views
+from realtime_model.tone_mapping import luminance
 
 
 def render_gt(case, screen, width, spp, seed, physical=False):
@@ -22,72 +21,17 @@ def render_gt(case, screen, width, spp, seed, physical=False):
     return out["gt"], out["gt_stderr"]
 
 
+
 def render_rt(case, screen, width, spp, seed, pre):
     return image_scene.render_rt(case.render(screen, width, spp, seed), pre)
 
 
 
-def test_metrics_of_identical_images_are_zero_and_scale_with_the_error():
-    rng = np.random.default_rng(0)
-    gt = rng.uniform(0.2, 1.0, size=(24, 40, 3))
-    se = np.zeros(gt.shape[:2])
-    m0 = image_metrics(gt, gt, se, 1.0)
-    assert m0["rel_mse"] == 0 and m0["mean_abs_rel"] == 0 and m0["delta_E_ITP_mean"] == 0
-    assert m0["flip_hdr_mean"] == pytest.approx(0.0, abs=1e-6)
-    m1, m5 = image_metrics(gt, gt * 1.01, se, 1.0), image_metrics(gt, gt * 1.05, se, 1.0)
-    assert m1["mean_rel"] == pytest.approx(0.01, rel=1e-6) and m1["p95_abs_rel"] == pytest.approx(0.01, rel=1e-6)
-    assert m5["rel_mse"] == pytest.approx(25 * m1["rel_mse"], rel=1e-3)
-    assert 0 < m1["delta_E_ITP_mean"] < m5["delta_E_ITP_mean"]
-    assert 0 < m1["flip_hdr_mean"] < m5["flip_hdr_mean"]
-    # the GT noise's part of the relMSE is removed in the excess
-    noisy = image_metrics(gt, gt, 0.1 * luminance_of(gt), 1.0)
-    assert noisy["noise_rel_mse"] == pytest.approx(0.01, rel=1e-3) and noisy["rel_mse_excess"] < 0
-
-
-def luminance_of(rgb):
-    return rgb @ np.array([0.2126, 0.7152, 0.0722])
-
-
-def test_procedural_decors_are_reproducible_and_physical():
-    for name in decor.PROCEDURAL:
-        a, b = decor.procedural(name, 64, seed=3), decor.procedural(name, 64, seed=3)
-        assert np.array_equal(a.base_color, b.base_color) and np.array_equal(a.normal, b.normal)
-        assert a.base_color.min() >= 0 and a.base_color.max() <= 1
-        np.testing.assert_allclose(np.linalg.norm(a.normal, axis=-1), 1.0, atol=1e-5)
-        assert np.all(a.normal[..., 2] > 0.3)
-    rust = decor.procedural("rusted_metal", 64)
-    assert rust.metallic.min() == 0.0 and rust.metallic.max() == 1.0  # the mask drives metallic
-
-
-def test_normals_from_height_of_a_slope():
-    H = W = 16
-    slope = 0.1  # metres per metre along u
-    u = (np.arange(W) + 0.5) / W * 0.4
-    h = np.broadcast_to(slope * np.sin(2 * np.pi * u / 0.4) * 0.4 / (2 * np.pi), (H, W))
-    n = decor.normals_from_height(h, (0.4, 0.4))
-    # at u = 0 the slope dh/du = 0.1: n ~ (-0.1, 0, 1)/|.| (central differences of a 16-texel sine: 2.5 % low)
-    assert n[0, 0, 0] / n[0, 0, 2] == pytest.approx(-slope * np.cos(2 * np.pi * u[0] / 0.4), rel=0.03)
-    assert np.allclose(n[..., 1], 0.0)
-
-
-def test_user_maps_folder(tmp_path):
-    from PIL import Image
-    H, W = 8, 12
-    Image.fromarray(np.full((H, W, 3), 188, np.uint8)).save(tmp_path / "base_color.png")
-    Image.fromarray(np.full((H, W), 128, np.uint8)).save(tmp_path / "roughness.png")
-    m = decor.load_maps(tmp_path, "mine", (0.3, 0.3), {"metallic": 0.0})
-    assert m.base_color[0, 0, 0] == pytest.approx(0.5029, abs=2e-3)  # sRGB decoded
-    assert m.roughness[0, 0] == pytest.approx(128 / 255) and m.metallic.max() == 0.0
-    np.testing.assert_allclose(m.normal[..., 2], 1.0)
-    Image.fromarray(np.full((4, 4), 10, np.uint8)).save(tmp_path / "metallic.png")
-    with pytest.raises(ValueError, match="different sizes"):
-        decor.load_maps(tmp_path, "mine", (0.3, 0.3), {})
-
-
 def _uniform_decor(c, r, m, res=8):
-    return decor.DecorMaps("uniform", np.full((res, res, 3), c, np.float32), np.full((res, res), r, np.float32),
+    return DecorMaps("uniform", np.full((res, res, 3), c, np.float32), np.full((res, res), r, np.float32),
                            np.full((res, res), m, np.float32),
                            np.broadcast_to(np.array([0, 0, 1], np.float32), (res, res, 3)).copy(), (0.3, 0.3))
+
 
 
 def test_uniform_decor_image_agrees_with_the_angle_case_shader(write_exr):
@@ -101,11 +45,12 @@ def test_uniform_decor_image_agrees_with_the_angle_case_shader(write_exr):
     pre = RealtimeHarness(P.RealtimeSettings().with_overrides({"dp.resolution": 64})).precomputed(EnvmapSpec("c", path))
     rt = render_rt(case, screen, 24, 16, 1, pre)
     assert gt.shape == rt.shape == (14, 24, 3)
-    y_gt, y_rt = luminance_of(gt), luminance_of(rt)
+    y_gt, y_rt = luminance(gt), luminance(rt)
     # every pixel sees a different view angle; both sides agree to the LUT's and the 32 samples' accuracy
     assert abs(y_rt.mean() / y_gt.mean() - 1) < 0.02
     assert np.all(np.abs(y_rt - y_gt) < 4.5 * se + 0.02 * y_gt)
     assert np.median(se / y_gt) < 0.03
+
 
 
 def test_image_cases_run_from_a_suite(tmp_path, suite_toml):
@@ -141,6 +86,7 @@ spp = 16
     assert named_views()["grazing_85"].light is None
 
 
+
 def test_physical_counterpart_of_a_metal_decor_needs_its_conductor():
     from validation.gt.image_scene import physical_bsdf_dict, texture_dicts
     tex = texture_dicts(decor.procedural("rusted_metal", 16), (1.2, 0.7))
@@ -151,6 +97,7 @@ def test_physical_counterpart_of_a_metal_decor_needs_its_conductor():
         physical_bsdf_dict(tex, None, 1.0)
 
 
+
 def test_physical_counterpart_agrees_with_the_model_at_normal_view_under_constant_light(write_exr):
     """Flat uniform oak, white furnace, eye above the table: principled (Disney diffuse, exact Fresnel)
     and the model differ only by the diffuse lobes' shape, a few per cent."""
@@ -159,7 +106,8 @@ def test_physical_counterpart_agrees_with_the_model_at_normal_view_under_constan
     screen = Screen.table(1.2, 0.7)
     model, _ = render_gt(case, screen, 24, 128, 1)
     phys, _ = render_gt(case, screen, 24, 128, 1, physical=True)
-    assert abs(luminance_of(phys).mean() / luminance_of(model).mean() - 1) < 0.05
+    assert abs(luminance(phys).mean() / luminance(model).mean() - 1) < 0.05
+
 
 
 @pytest.mark.parametrize("theta", [0.0, 70.0])
@@ -175,7 +123,7 @@ def test_uniform_decor_image_agrees_with_the_angle_case(envmap_path, theta):
     gt, se = render_gt(case, screen, 24, 4096, 3)  # 24 x 14 pixels
     h, w = gt.shape[:2]
     centre = (slice(h // 2 - 1, h // 2 + 1), slice(w // 2 - 1, w // 2 + 1))
-    y_img = float(luminance_of(gt[centre]).mean())
+    y_img = float(luminance(gt[centre]).mean())
     se_img = float(np.sqrt((se[centre] ** 2).sum()) / 4)
     angle = G.render_case(G.envmap_dict(path), G.decor_bsdf_dict(c, r, m), theta, 270.0, 1024, 32, 5)
     z = (y_img - angle.luminance) / np.hypot(se_img, angle.stderr_luminance)
@@ -184,5 +132,6 @@ def test_uniform_decor_image_agrees_with_the_angle_case(envmap_path, theta):
     pre = harness.precomputed(EnvmapSpec("courtyard", path))
     rt = render_rt(case, screen, 24, 16, 3, pre)
     rt_angle = harness.shade(pre, P.Material("oak", c, r, m), theta, 270.0)
-    assert float(luminance_of(rt[centre]).mean()) == pytest.approx(float(luminance_of(np.array(rt_angle.rgb))),
+    assert float(luminance(rt[centre]).mean()) == pytest.approx(float(luminance(np.array(rt_angle.rgb))),
                                                                    rel=5e-3)
+

@@ -6,7 +6,7 @@ import numpy as np
 from validation.config import EnvmapSpec
 import pytest
 
-from realtime_model import envmap, inverse_tone_mapping as itm, pipeline as P
+from realtime_model import inverse_tone_mapping as itm, pipeline as P
 from validation.gt import scene as G
 from validation.analysis.ladder import marginal
 from validation.cases.ladder import case_ladder

@@ -1,4 +1,3 @@
-import numpy as np
 import pytest
 
 from realtime_model.tone_mapping import srgb_encode

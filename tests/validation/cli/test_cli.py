@@ -11,7 +11,7 @@ import pytest
 from validation.cli import main
 from validation.records.results import SCHEMA_VERSION
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 STEEL_056 = ("steel", (0.56, 0.57, 0.58), 0.35, 1.0)
 
 

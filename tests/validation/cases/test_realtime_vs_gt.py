@@ -1,5 +1,4 @@
 """End-to-end conventions: the real-time model and GT agree wherever the model's approximations are exact."""
-import math
 
 import numpy as np
 import pytest

@@ -2,7 +2,6 @@
 import json
 
 import numpy as np
-import pytest
 
 from realtime_model.lights import PointLight
 from validation.gt import scene as G
@@ -42,7 +41,6 @@ def test_the_key_depends_on_every_determinant(tmp_path, write_exr):
 def test_round_trip_and_damaged_entries_are_rendered_again(tmp_path, write_exr):
     env = write_exr(np.full((16, 32, 3), 0.5, np.float32))
     cache = C.GTCache(tmp_path / "c", progress=None)
-    a = dict(ARGS)
     first, cached = G.render_cached(cache, _req(env))
     assert not cached and cache.misses == 1
     again, cached = G.render_cached(cache, _req(env))
@@ -60,8 +58,6 @@ def test_round_trip_and_damaged_entries_are_rendered_again(tmp_path, write_exr):
         assert not cached and r.rgb == first.rgb  # same seed: the same render
         assert G.GTResult(**cache.get(key)) == r  # and the entry is whole again
     assert cache.damaged == 8
-
-
 
 
 def test_a_second_run_renders_no_gt(tmp_path, capsys, suite_toml):

@@ -1,45 +1,17 @@
-"""Physical counterparts: exact Fresnel references and the Mitsuba dicts."""
+"""Physical counterparts: measured conductors, the Mitsuba dicts, and the physics they render."""
 import math
-
 import numpy as np
 import pytest
-
 from validation.config import PhysicalSpec
 from validation.gt import physical as P
 from validation.reference import fresnel as F
-
-
-def test_dielectric_fresnel_published_values():
-    assert float(F.fresnel_dielectric(1.0, 1.5)) == pytest.approx(0.04, abs=1e-12)
-    assert float(F.fresnel_dielectric(0.0, 1.5)) == pytest.approx(1.0, abs=1e-12)
-    # Brewster's angle, atan(1.5) = 56.31 deg: the p-polarised part vanishes, F = Rs / 2
-    c = math.cos(math.atan(1.5))
-    ct = math.sqrt(1 - (1 - c * c) / 1.5 ** 2)
-    rs = (c - 1.5 * ct) / (c + 1.5 * ct)
-    assert float(F.fresnel_dielectric(c, 1.5)) == pytest.approx(0.5 * rs * rs, rel=1e-12)
-
-
-def test_conductor_fresnel_reduces_to_the_dielectric_when_k_is_zero():
-    cs = np.linspace(0.01, 1.0, 50)
-    np.testing.assert_allclose(F.fresnel_conductor(cs, [1.5] * 3, [0.0] * 3)[:, 0], F.fresnel_dielectric(cs, 1.5),
-                               rtol=1e-10)
-
-
-def test_conductor_fresnel_at_normal_and_grazing_incidence():
-    eta, k = np.array([0.2, 0.9, 1.1]), np.array([3.9, 2.5, 2.1])
-    np.testing.assert_allclose(F.fresnel_conductor(1.0, eta, k), F.conductor_F0(eta, k), rtol=1e-12)
-    np.testing.assert_allclose(F.fresnel_conductor(0.0, eta, k), 1.0, atol=1e-12)
-
-
-def test_schlick_endpoints():
-    np.testing.assert_allclose(F.fresnel_schlick(1.0, [0.04, 0.5, 0.9]), [0.04, 0.5, 0.9])
-    np.testing.assert_allclose(F.fresnel_schlick(0.0, [0.04, 0.5, 0.9]), 1.0)
 
 
 def test_named_conductor_is_loaded_from_the_measured_spectra():
     eta, k = P.conductor_ior(PhysicalSpec(conductor="Cu"))
     F0 = F.conductor_F0(eta, k)
     assert F0[0] > 0.9 and F0[0] > F0[1] > F0[2]  # copper: red
+
 
 
 def test_bsdf_dicts():
@@ -52,12 +24,12 @@ def test_bsdf_dicts():
         P.bsdf_dict(PhysicalSpec(), (0.4, 0.3, 0.2), 0.5, 1.0)
 
 
-# --- the counterparts under constant light (furnace) ------------------------------------------------
 
 def _furnace(write_exr, bsdf, theta):
     from validation.gt import scene as G
     path = write_exr(np.ones((32, 64, 3), np.float32))
     return G.render_case(G.envmap_dict(path), bsdf, theta, 0.0, spp=256, pixels=16, seed=2)
+
 
 
 def test_coated_base_colour_is_the_measured_diffuse_albedo(write_exr):
@@ -70,6 +42,7 @@ def test_coated_base_colour_is_the_measured_diffuse_albedo(write_exr):
     assert abs(phys.luminance / model.luminance - 1) < 0.02
     assert P.plastic_diffuse_gain(r) < 0.85  # ... which the mapping had to undo
     np.testing.assert_allclose(P.substrate_albedo(c, r) * P.plastic_diffuse_gain(r), c, rtol=1e-12)
+
 
 
 def test_metal_with_matched_F0_agrees_at_normal_view_and_not_at_grazing(write_exr):
@@ -87,6 +60,7 @@ def test_metal_with_matched_F0_agrees_at_normal_view_and_not_at_grazing(write_ex
     sch = float(F.fresnel_schlick(cos85, F0) @ [0.2126, 0.7152, 0.0722])
     exact = float(F.fresnel_conductor(cos85, *P.conductor_ior(spec)) @ [0.2126, 0.7152, 0.0722])
     assert (sch > exact) and out[85.0] > 0.02
+
 
 
 _SPECTRAL_SCRIPT = r"""
@@ -112,6 +86,7 @@ print(float(img @ [0.2126, 0.7152, 0.0722]))
 """
 
 
+
 @pytest.mark.nightly
 @pytest.mark.parametrize("mat", ["Cr", "Au"])
 @pytest.mark.parametrize("theta", [0.0, 60.0, 85.0])
@@ -129,3 +104,4 @@ def test_rgb_conductors_keep_the_spectral_luminance(tmp_path, mat, theta):
                              check=True, env={**__import__("os").environ})
         y[variant] = float(out.stdout.strip().splitlines()[-1])
     assert y["llvm_ad_rgb"] == pytest.approx(y["llvm_ad_spectral"], rel=0.01)
+

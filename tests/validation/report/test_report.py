@@ -14,7 +14,7 @@ from validation.report import build_report
 from validation.report.context import ReportContext
 from validation.report.run_report import SECTIONS
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 REPORT = ROOT / "validation" / "report"
 IMAGES = """
 [images]

@@ -4,7 +4,6 @@ import math
 import numpy as np
 import pytest
 
-from realtime_model import envmap
 from realtime_model._dr import Array3f, Float
 from realtime_model.pipeline import view_direction
 from validation.reference.quadrature import exact_irradiance_up, reference_radiance

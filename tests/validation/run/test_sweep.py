@@ -9,7 +9,7 @@ from validation.io.errors import InputError
 from validation.analysis.pareto import pareto_front, tune
 from validation.config.vary import parse_target, parse_vary
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 STEEL_056 = ("steel", (0.56, 0.57, 0.58), 0.35, 1.0)
 
 

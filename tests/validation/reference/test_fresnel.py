@@ -1,0 +1,38 @@
+"""Exact Fresnel in float64: published values and limits, and Schlick's end points."""
+import math
+
+import numpy as np
+import pytest
+
+from validation.reference import fresnel as F
+
+
+def test_dielectric_fresnel_published_values():
+    assert float(F.fresnel_dielectric(1.0, 1.5)) == pytest.approx(0.04, abs=1e-12)
+    assert float(F.fresnel_dielectric(0.0, 1.5)) == pytest.approx(1.0, abs=1e-12)
+    # Brewster's angle, atan(1.5) = 56.31 deg: the p-polarised part vanishes, F = Rs / 2
+    c = math.cos(math.atan(1.5))
+    ct = math.sqrt(1 - (1 - c * c) / 1.5 ** 2)
+    rs = (c - 1.5 * ct) / (c + 1.5 * ct)
+    assert float(F.fresnel_dielectric(c, 1.5)) == pytest.approx(0.5 * rs * rs, rel=1e-12)
+
+
+
+def test_conductor_fresnel_reduces_to_the_dielectric_when_k_is_zero():
+    cs = np.linspace(0.01, 1.0, 50)
+    np.testing.assert_allclose(F.fresnel_conductor(cs, [1.5] * 3, [0.0] * 3)[:, 0], F.fresnel_dielectric(cs, 1.5),
+                               rtol=1e-10)
+
+
+
+def test_conductor_fresnel_at_normal_and_grazing_incidence():
+    eta, k = np.array([0.2, 0.9, 1.1]), np.array([3.9, 2.5, 2.1])
+    np.testing.assert_allclose(F.fresnel_conductor(1.0, eta, k), F.conductor_F0(eta, k), rtol=1e-12)
+    np.testing.assert_allclose(F.fresnel_conductor(0.0, eta, k), 1.0, atol=1e-12)
+
+
+
+def test_schlick_endpoints():
+    np.testing.assert_allclose(F.fresnel_schlick(1.0, [0.04, 0.5, 0.9]), [0.04, 0.5, 0.9])
+    np.testing.assert_allclose(F.fresnel_schlick(0.0, [0.04, 0.5, 0.9]), 1.0)
+
