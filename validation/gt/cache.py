@@ -7,7 +7,7 @@ the env map's *content* hash and rotation, BSDF, lights, view, spp, film, seed) 
 :data:`GT_MODEL_MODULES` of :mod:`realtime_model` that the GT imports, and the mitsuba, drjit and
 numpy versions).
 
-An entry is ``<key[:2]>/<key>.json`` (an angle case's :class:`~validation.gt.scene.GTResult`) or
+An entry is ``<key[:2]>/<key>.json`` (an angle case's :class:`~validation.records.angle.GTRecord`) or
 ``<key[:2]>/<key>.npz`` with a ``.npz.json`` beside it (an image's arrays), written atomically with a
 SHA-256 of its payload; an entry that does not parse, has the wrong key or checksum, or the wrong
 format version is reported as damaged, ignored and rewritten by the next render. :func:`through` is
@@ -28,7 +28,7 @@ import numpy as np
 
 from ..io.files import atomic_write, source_digest
 
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 #: Environment variable naming the cache directory (default ``~/.cache/decorval/gt``).
 ENV_VAR = "DECORVAL_GT_CACHE"
 #: The modules of :mod:`realtime_model` that :mod:`validation.gt` imports (a test holds the list to the
@@ -141,8 +141,8 @@ class GTCache:
 def through(cache: GTCache | None, doc: dict, render, result_type=None):
     """``render()`` through ``cache`` (None: always render), keyed on the plain document ``doc``.
 
-    ``result_type``: the dataclass that ``render`` returns (an angle render's
-    :class:`~validation.gt.scene.GTResult`, stored as its fields); None: ``render`` returns the
+    ``result_type``: the record type that ``render`` returns (an angle render's
+    :class:`~validation.records.angle.GTRecord`, stored as its JSON); None: ``render`` returns the
     ``{name: ndarray}`` of an image. Returns ``(result, cached)``.
     """
     if cache is None:
@@ -151,11 +151,11 @@ def through(cache: GTCache | None, doc: dict, render, result_type=None):
     hit = cache.get_arrays(key) if result_type is None else cache.get(key)
     if hit is not None:
         cache.hits += 1
-        return (hit if result_type is None else result_type(**hit)), True
+        return (hit if result_type is None else result_type.from_json(hit)), True
     cache.misses += 1
     result = render()
     if result_type is None:
         cache.put_arrays(key, result)
     else:
-        cache.put(key, dataclasses.asdict(result))
+        cache.put(key, result.to_json())
     return result, False

@@ -36,6 +36,7 @@ from realtime_model.pipeline import view_direction
 from realtime_model.tone_mapping import luminance
 
 from ..io.files import file_digest
+from ..records.angle import GTRecord
 from .cache import through
 from .plugins import load
 from .variant import mi
@@ -44,20 +45,6 @@ from .variant import mi
 GT_PIXELS = 32
 #: Half-size of the imaged patch, in scene units (the plane is 20 x 20).
 PATCH_HALF_SIZE = 0.01
-
-
-@dataclass
-class GTResult:
-    """Mean radiance of an angle case with its standard error."""
-
-    rgb: list
-    stderr: list
-    luminance: float
-    stderr_luminance: float
-    spp: int
-    pixels: int
-    seconds: float
-    seed: int
 
 
 _BITMAPS: dict = {}
@@ -152,7 +139,7 @@ def reduce_image(img: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]
 
 
 def render_case(emitter: dict, bsdf: dict, theta_deg: float, phi_deg: float, spp: int,
-                pixels: int = GT_PIXELS, seed: int = 0, lights=()) -> GTResult:
+                pixels: int = GT_PIXELS, seed: int = 0, lights=()) -> GTRecord:
     """Render one angle case (env map plus optional punctual ``lights``) and reduce it (module docstring)."""
     t0 = time.perf_counter()
     scene = load(scene_dict(emitter, bsdf, theta_deg, phi_deg, spp, pixels, seed, lights))
@@ -160,8 +147,8 @@ def render_case(emitter: dict, bsdf: dict, theta_deg: float, phi_deg: float, spp
     if not np.all(np.isfinite(img)):
         raise FloatingPointError(f"GT render has non-finite pixels at theta={theta_deg}, phi={phi_deg}")
     mean, se, y, se_y = reduce_image(img)
-    return GTResult([float(v) for v in mean], [float(v) for v in se], y, se_y, int(spp), pixels * pixels,
-                    time.perf_counter() - t0, int(seed))
+    return GTRecord(tuple(float(v) for v in mean), tuple(float(v) for v in se), y, se_y, int(spp), pixels * pixels,
+                    time.perf_counter() - t0, int(seed), cached=False)
 
 
 @dataclass(frozen=True)
@@ -190,12 +177,12 @@ class AngleRender:
                 "theta_deg": float(self.theta_deg), "phi_deg": float(self.phi_deg), "spp": int(self.spp),
                 "pixels": int(self.pixels), "seed": int(self.seed), "lights": list(self.lights)}
 
-    def render(self) -> GTResult:
+    def render(self) -> GTRecord:
         """Render it (:func:`render_case`)."""
         return render_case(envmap_dict(self.envmap, self.rotation_deg, self.clamp_bad_pixels), self.bsdf,
                            self.theta_deg, self.phi_deg, self.spp, self.pixels, self.seed, self.lights)
 
 
 def render_cached(cache, req: AngleRender):
-    """``req`` rendered through the GT cache ``cache`` (None: always render); ``(GTResult, cached)``."""
-    return through(cache, req.key_doc(), req.render, GTResult)
+    """``req`` rendered through the GT cache ``cache`` (None: always render); ``(GTRecord, cached)``."""
+    return through(cache, req.key_doc(), req.render, GTRecord)

@@ -12,6 +12,7 @@ that edits the JSON never edits the record.
 from __future__ import annotations
 
 import copy
+import dataclasses
 from dataclasses import dataclass
 
 from .vocabulary import LADDER_STEPS
@@ -23,7 +24,9 @@ def _opt_tuple(v):
 
 @dataclass(frozen=True)
 class GTRecord:
-    """The GT of a case (:class:`validation.gt.scene.GTResult`) and whether it came from the GT cache."""
+    """The GT of an angle case: the mean radiance of the patch with its standard error (per channel and of
+    the luminance), its samples and seed (:func:`validation.gt.scene.render_case`), and whether it came
+    from the GT cache."""
 
     rgb: tuple
     stderr: tuple
@@ -37,9 +40,8 @@ class GTRecord:
 
     @classmethod
     def of(cls, gt, cached: bool) -> "GTRecord":
-        """The record of a GT result (anything with the fields of :class:`validation.gt.scene.GTResult`)."""
-        return cls(tuple(gt.rgb), tuple(gt.stderr), gt.luminance, gt.stderr_luminance, gt.spp, gt.pixels,
-                   gt.seconds, gt.seed, cached)
+        """``gt`` with ``cached`` set."""
+        return dataclasses.replace(gt, cached=cached)
 
     def to_json(self) -> dict:
         return {"rgb": list(self.rgb), "stderr": list(self.stderr), "luminance": self.luminance,

@@ -56,7 +56,7 @@ def test_round_trip_and_damaged_entries_are_rendered_again(tmp_path, write_exr):
         assert cache.get(key) is None
         r, cached = G.render_cached(cache, _req(env))
         assert not cached and r.rgb == first.rgb  # same seed: the same render
-        assert G.GTResult(**cache.get(key)) == r  # and the entry is whole again
+        assert G.GTRecord.from_json(cache.get(key)) == r  # and the entry is whole again
     assert cache.damaged == 8
 
 
