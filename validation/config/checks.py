@@ -36,6 +36,20 @@ def boolean(v, file, key):
     return v
 
 
+def tables(items, file, name: str, non_empty: bool = False) -> list:
+    """The entries of an array of tables ``[[name]]`` as ``(key prefix, table)`` pairs, e.g. ``("lights[0].", {...})``.
+
+    Refuses, in one line, anything but a list (an empty one too when ``non_empty``) and an entry that
+    is not a table.
+    """
+    if not isinstance(items, list) or (non_empty and not items):
+        raise SuiteError(f"{file}: {name}: expected a {'non-empty ' if non_empty else ''}array of tables [[{name}]]")
+    for i, t in enumerate(items):
+        if not isinstance(t, dict):
+            raise SuiteError(f"{file}: {name}[{i}] = {t!r}: expected a table (write it as [[{name}]] with keys)")
+    return [(f"{name}[{i}].", t) for i, t in enumerate(items)]
+
+
 def unknown_keys(table: dict, allowed: set, file, where):
     """Refuse the first (alphabetically) key of ``table`` not in ``allowed``; ``where`` prefixes it."""
     extra = sorted(set(table) - allowed)

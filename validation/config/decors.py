@@ -6,7 +6,7 @@ renders; the procedural decors are made later (:mod:`validation.cases.decor`).
 from __future__ import annotations
 
 from ..io.errors import InputError
-from .checks import beside, number, pair_m, required, rgb, string, unknown_keys
+from .checks import beside, number, pair_m, required, rgb, string, tables, unknown_keys
 from .materials import conductor_names
 from .names import PROCEDURAL_DECORS, VIEW_NAMES
 from .specs import DecorSpec, ImagesSpec, SuiteError
@@ -14,11 +14,8 @@ from .specs import DecorSpec, ImagesSpec, SuiteError
 
 def load_decors(items, f) -> dict:
     """``[[decors]]`` (optional): ``{name: DecorSpec}``."""
-    if not isinstance(items, list):
-        raise SuiteError(f"{f}: decors: expected an array of tables [[decors]]")
     out = {}
-    for i, d in enumerate(items):
-        k = f"decors[{i}]."
+    for k, d in tables(items, f, "decors"):
         unknown_keys(d, {"name", "procedural", "resolution", "seed", "maps", "repeat_m", "height_scale_m",
                          "base_color", "roughness", "metallic", "conductor"}, f, k)
         required(d, ("name",), f, k)

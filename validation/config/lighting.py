@@ -7,17 +7,14 @@ from __future__ import annotations
 from realtime_model.lights import PointLight, SpotLight
 
 from ..io.errors import InputError
-from .checks import beside, boolean, number, required, string, unknown_keys, vec3
+from .checks import beside, boolean, number, required, string, tables, unknown_keys, vec3
 from .specs import EnvmapSpec, SuiteError
 
 
 def load_lights(items, f) -> dict:
     """``[[lights]]`` (optional): ``{name: PointLight or SpotLight}``."""
-    if not isinstance(items, list):
-        raise SuiteError(f"{f}: lights: expected an array of tables [[lights]]")
     out = {}
-    for i, t in enumerate(items):
-        k = f"lights[{i}]."
+    for k, t in tables(items, f, "lights"):
         kind = t.get("type")
         allowed = {"name", "type", "position", "intensity"} | ({"target", "cutoff_angle", "beam_width"}
                                                                if kind == "spot" else set())
@@ -44,9 +41,7 @@ def _spot(t: dict, pos: tuple, I: tuple, f, k) -> SpotLight:
 
 def load_envmaps(items, lights: dict, f) -> list:
     """``[[envmaps]]`` (required, non-empty): EnvmapSpecs with their ``lights`` from ``lights``."""
-    if not isinstance(items, list) or not items:
-        raise SuiteError(f"{f}: envmaps: expected a non-empty array of tables [[envmaps]]")
-    return [_envmap(e, lights, f, f"envmaps[{i}].") for i, e in enumerate(items)]
+    return [_envmap(e, lights, f, k) for k, e in tables(items, f, "envmaps", non_empty=True)]
 
 
 def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:

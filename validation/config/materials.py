@@ -10,7 +10,7 @@ from pathlib import Path
 
 from realtime_model.pipeline import Material
 
-from .checks import number, required, rgb, string, unknown_keys, vec3
+from .checks import number, required, rgb, string, tables, unknown_keys, vec3
 from .specs import PhysicalSpec, SuiteError
 
 
@@ -25,11 +25,8 @@ def conductor_names() -> list[str]:
 
 def load_materials(items, f) -> tuple:
     """``[[materials]]`` (required, non-empty): ``(materials, ((name, PhysicalSpec or None), ...))``."""
-    if not isinstance(items, list) or not items:
-        raise SuiteError(f"{f}: materials: expected a non-empty array of tables [[materials]]")
     mats, specs = [], []
-    for i, m in enumerate(items):
-        k = f"materials[{i}]."
+    for k, m in tables(items, f, "materials", non_empty=True):
         unknown_keys(m, {"name", "base_color", "roughness", "metallic", "physical"}, f, k)
         required(m, ("name", "base_color", "roughness", "metallic"), f, k)
         bc = rgb(m["base_color"], f, k + "base_color")

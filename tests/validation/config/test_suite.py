@@ -168,3 +168,17 @@ def test_names_a_suite_may_use_are_built():
         maps = procedural(name, res=16)
         assert isinstance(maps, DecorMaps) and maps.shape == (16, 16), name
     assert tuple(named_views()) == VIEW_NAMES
+
+
+@pytest.mark.parametrize("table", ["lights", "decors", "materials", "envmaps"])
+def test_an_entry_of_an_array_of_tables_that_is_not_a_table(tmp_path, table):
+    """``lights = [1, 2]`` or ``materials = ["oak"]``: one line naming the entry, not a crash."""
+    head, _, rest = GOOD.partition("[[envmaps]]")
+    envmaps, _, rest = ("[[envmaps]]" + rest).partition("[[materials]]")
+    materials, _, sweep = ("[[materials]]" + rest).partition("[sweep]")
+    tabs = {"envmaps": envmaps, "materials": materials}
+    text = head + f"{table} = [1, 2]\n" + "".join(v for k, v in tabs.items() if k != table) + "[sweep]" + sweep
+    with pytest.raises(SuiteError) as e:
+        load_suite(_write(tmp_path, text))
+    msg = str(e.value)
+    assert "\n" not in msg and f"{table}[0] = 1: expected a table" in msg, msg
