@@ -6,7 +6,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from ..records.bench import SEED_SIZES, SEED_FORWARD_4K_MS, SEED_TABLE_1, STAGES
-from .page import esc, figure_png, html_page, img, num
+from .page import esc, figure_png, html_page, img, log_log_axes, num
 
 
 def _plot_growth(data) -> str:
@@ -19,21 +19,12 @@ def _plot_growth(data) -> str:
                      label=f"{s} (k={num(data['growth'][s])})")
     axes[0].plot(xs, [data["sizes"][k]["floor"]["median_ms"] for k in keys], "k:", label="streaming floor")
     axes[0].plot(xs, [data["sizes"][k]["numpy"]["total"]["median_ms"] for k in keys], "k--", label="numpy total")
-    axes[0].set_xscale("log")
-    axes[0].set_yscale("log")
-    axes[0].set_xlabel("env map texels")
-    axes[0].set_ylabel("ms (median)")
-    axes[0].legend(fontsize=6)
-    axes[0].grid(alpha=0.3, which="both")
+    log_log_axes(axes[0], "env map texels", "ms (median)", legend_size=6)
     fw = data["forward"]["ms_per_mpx"]
     ns = [int(n) for n in fw]
     axes[1].plot(ns, [fw[str(n)]["median_ms"] for n in ns], "o-")
-    axes[1].set_xscale("log")
-    axes[1].set_yscale("log")
-    axes[1].set_xlabel("filtered samples per pixel")
-    axes[1].set_ylabel("ms per million pixels")
+    log_log_axes(axes[1], "filtered samples per pixel", "ms per million pixels", legend_size=None)
     axes[1].set_title(f"forward pass (k={num(data['growth']['forward vs samples'])})", fontsize=9)
-    axes[1].grid(alpha=0.3, which="both")
     fig.tight_layout()
     return figure_png(fig, dpi=100)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
-from .page import figure_png, img
+from .page import figure_png, img, log_log_axes
 
 
 def _check(chk: dict) -> str:
@@ -26,12 +26,7 @@ def _study_plot(study: list) -> str:
     s0 = study[0]
     ref = [100 * s0["rel_stderr"][-1] * (x / s0["spp"][-1]) ** -0.5 for x in s0["spp"]]
     ax.plot(s0["spp"], ref, "k:", lw=1, label="∝ spp^-1/2")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("GT samples per pixel")
-    ax.set_ylabel("GT relative standard error (%)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
+    log_log_axes(ax, "GT samples per pixel", "GT relative standard error (%)")
     fig.tight_layout()
     return figure_png(fig)
 

@@ -37,6 +37,18 @@ def html_page(title: str, sections) -> str:
     return "\n".join([head, *sections, "</body></html>"])
 
 
+def log_log_axes(ax, xlabel: str, ylabel: str, legend_size: float | None = 7) -> None:
+    """Both axes logarithmic, labelled, with a light grid on major and minor ticks (and the legend,
+    unless ``legend_size`` is None): the frame of every cost and noise plot."""
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3, which="both")
+    if legend_size is not None:
+        ax.legend(fontsize=legend_size)
+
+
 def figure_png(fig, dpi: int = 110) -> str:
     """A matplotlib figure as a base64 PNG (cropped to its content); the figure is closed."""
     buf = io.BytesIO()

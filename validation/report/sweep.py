@@ -7,7 +7,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from ..analysis.pareto import pareto_front
-from .page import esc, figure_png, html_page, img
+from .page import esc, figure_png, html_page, img, log_log_axes
 
 
 def _vary_text(vary) -> str:
@@ -41,12 +41,8 @@ def _plot(data, front, chosen) -> str:
         ax.plot([chosen["frame_ms"]], [100 * chosen["p95_rel_error"]], "*", ms=16, color="gold", mec="k",
                 label="tuned choice")
     ax.axhline(100 * data["gt_mean_rel_stderr"], color="0.5", ls=":", label="mean GT noise (1σ)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("measured frame cost: precompute per env map + shading 1 Mpx (ms, 2 CPU cores)")
-    ax.set_ylabel("p95 |relative luminance error| over cases (%)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7)
+    log_log_axes(ax, "measured frame cost: precompute per env map + shading 1 Mpx (ms, 2 CPU cores)",
+                 "p95 |relative luminance error| over cases (%)")
     fig.tight_layout()
     return figure_png(fig)
 
