@@ -63,7 +63,13 @@ def _error_table(cs, pm, thetas) -> list:
 
 
 def _fresnel_table(cs, pm) -> list:
-    """Schlick / exact Fresnel luminance at the recorded grazing views, and the measured model error there."""
+    """Schlick / exact Fresnel luminance at the recorded grazing views, and the measured model error there.
+
+    Results of schema version 1 hold no Fresnel rows: the table is then left out, with a line saying so.
+    """
+    if any("fresnel_grazing" not in c["physical"] for c in cs):
+        return ["<p class='small'>Fresnel at grazing angles: not in these results (written before schema "
+                "version 2); rerun the suite for the Schlick-against-exact table.</p>"]
     grazing = [r["theta_deg"] for r in cs[0]["physical"]["fresnel_grazing"]]
     h = ["<h3>Fresnel at grazing angles: Schlick against exact</h3>"
          "<p>Luminance of the Fresnel reflectance at the view angle of the model's F0 "

@@ -116,3 +116,13 @@ def test_report_imports_only_results_layers():
             for n in names:
                 assert n in sys.stdlib_module_names or n.split(".")[0] in sys.stdlib_module_names \
                     or n.startswith(allowed), f"{path.name} imports {n}"
+
+
+def test_report_of_a_schema_version_1_file(tmp_path, capsys):
+    """``tests/fixtures/results_v1.json`` was written by the code before schema version 2 (no thumbnails,
+    no image PNGs, no Fresnel rows): its report is built, and says what those results lack."""
+    out = tmp_path / "v1.html"
+    assert main(["report", str(ROOT / "tests" / "fixtures" / "results_v1.json"), "--out", str(out)]) == 0
+    html = out.read_text()
+    assert "no thumbnail in these results" in html and "not in these results" in html
+    assert "Model error: the material model against physics" in html and "approximation ladder" in html
