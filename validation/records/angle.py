@@ -87,7 +87,7 @@ class LadderStep:
 
     ``rel_error`` is None where the GT luminance is zero. The Monte Carlo step (``exact``) also has
     its standard error, sample pairs and z against the GT; ``confirm`` is its independent re-render
-    when that z was an outlier (:meth:`validation.cases.angle.AngleCases._confirm_exact`).
+    when that z was an outlier (:meth:`validation.cases.angle.AngleCases.confirmation`).
     """
 
     step: str
