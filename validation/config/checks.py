@@ -43,7 +43,7 @@ def tables(items, file, name: str, non_empty: bool = False) -> list:
     is not a table.
     """
     if not isinstance(items, list) or (non_empty and not items):
-        raise SuiteError(f"{file}: {name}: expected a {'non-empty ' if non_empty else ''}array of tables [[{name}]]")
+        raise SuiteError(f"{file}: {name}: expected {'a non-empty' if non_empty else 'an'} array of tables [[{name}]]")
     for i, t in enumerate(items):
         if not isinstance(t, dict):
             raise SuiteError(f"{file}: {name}[{i}] = {t!r}: expected a table (write it as [[{name}]] with keys)")

@@ -28,6 +28,8 @@ from pathlib import Path
 from ..io.errors import InputError
 
 SCHEMA_VERSION = 2
+#: The version of ``sweep.json`` (:mod:`validation.run.sweep`), which has its own layout.
+SWEEP_SCHEMA_VERSION = 1
 #: The versions :func:`read_results` reads.
 READABLE_VERSIONS = (1, 2)
 #: The keys each ``$def`` of the schema gained in version 2 (optional when reading version 1).
@@ -100,6 +102,11 @@ def read_results(path) -> dict:
         raise InputError(f"{path}: schema_version {version!r}: this decorval reads results of schema version "
                          f"{' or '.join(map(str, READABLE_VERSIONS))}")
     error = schema_error(data, version)
+    if error is not None and data.get("non_finite"):
+        bad = data["non_finite"]
+        raise InputError(f"{path}: the run that wrote it produced {len(bad)}{'+' if len(bad) >= 100 else ''} NaN or "
+                         f"infinite values (first: {bad[0]}; all under non_finite), written as null where numbers "
+                         f"belong: a bug to find, not results to report ({error})")
     if error is not None:
         raise InputError(f"{path}: not a valid results file (schema version {version}): {error}")
     return data

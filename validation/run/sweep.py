@@ -38,7 +38,7 @@ from ..gt.scene import case_seed, render_cached
 from ..io.errors import InputError
 from ..io.files import write_json
 from ..records.provenance import versions
-from ..records.results import SCHEMA_VERSION
+from ..records.results import SWEEP_SCHEMA_VERSION
 
 #: The GT values a sweep scores against (a case record's ``gt`` has them).
 GT_KEYS = ("rgb", "stderr", "luminance", "stderr_luminance", "spp")
@@ -116,7 +116,7 @@ def run_sweep(suite, vary: list, out_dir, progress=sys.stderr, gts=None, gt_cach
         if progress is not None:
             print(f"[{ci + 1}/{len(combos)}] {overrides}: p95 |rel| {100 * point['p95_rel_error']:.2f}%, "
                   f"frame {point['frame_ms']:.0f} ms", file=progress, flush=True)
-    data = {"schema_version": SCHEMA_VERSION, "kind": "sweep",
+    data = {"schema_version": SWEEP_SCHEMA_VERSION, "kind": "sweep",
             "suite": {"name": suite.name, "file": str(suite.path), "spp": suite.spp, "gt_pixels": suite.gt_pixels},
             "versions": versions(), "base_settings": suite.settings.as_dict(), "vary": [[k, v] for k, v in vary],
             "gt_mean_rel_stderr": gt_noise,

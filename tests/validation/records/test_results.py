@@ -216,3 +216,13 @@ def test_the_quick_suite_validates(tmp_path):
     assert data["stability"] and len(data["envmaps"]) > 1
     for c in data["cases"]:
         assert CaseRecord.from_json(c).to_json() == c
+
+
+def test_a_run_that_produced_nan_is_refused_as_such(tmp_path, results):
+    """NaN and infinity are written as null (strict JSON) and listed under ``non_finite``: the one line says
+    that the run produced them, not merely that a number is missing."""
+    results["cases"][0]["gt"]["luminance"] = None
+    results["non_finite"] = ["cases[0].gt.luminance"]
+    msg = _refused(tmp_path, results)
+    assert "produced 1 NaN or infinite values (first: cases[0].gt.luminance" in msg
+    assert "$.cases[0].gt.luminance: None is not of type 'number'" in msg
