@@ -16,7 +16,7 @@ ERROR_ROWS = (("model", "model (vs physics)"), ("approx", "approximation (vs mod
 INTRO = ("<p>The same case rendered with Mitsuba's physically based BSDFs (exact Fresnel): "
          "<code>roughplastic</code> for dielectrics (a GGX coating of index 1.5 over the base colour), "
          "<code>roughconductor</code> with measured optical constants for metals, a <code>blendbsdf</code> of both "
-         "for 0 &lt; metallic &lt; 1 (<code>validation/physical.py</code>). <b>Model error</b> = the real-time "
+         "for 0 &lt; metallic &lt; 1 (<code>validation/gt/physical.py</code>). <b>Model error</b> = the real-time "
          "material model under exact lighting (its GT) against physics; <b>approximation error</b> = the real-time "
          "pipeline against the model's GT (the tables above); <b>total</b> = real-time against physics. "
          "Cell: mean over env maps and φ; below, the largest |z| of the model error.</p>")

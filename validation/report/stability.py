@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from .page import esc
 
-INTRO = ("<p>{ok} of {n} checks hold (<code>validation/stability.py</code>: the shader's "
+INTRO = ("<p>{ok} of {n} checks hold (<code>validation/cases/stability.py</code>: the shader's "
          "outputs finite over roughness 0 … 1, view zenith 0 … 89.9°, metallic and base colour 0 and 1, normals "
          "tilted below the view, under black, constant, hot-pixel, 1e5-sun, float16-limit, 1e37 and 8×4 maps; "
          "furnace identities; LUT bounds and its float64 reference; the lod at pdf 0 and ∞; the "
