@@ -31,6 +31,7 @@ from ..reference.monte_carlo import EnvSampler
 from ..reference.quadrature import exact_irradiance_up
 from .harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx
 from .image import envmap_thumbnail_png
+from .views import light_json
 from .ladder import ladder_steps
 
 #: View zeniths of the report's Fresnel table (Schlick against exact, per material).
@@ -86,7 +87,7 @@ class AngleCases:
             self.envmaps.append(EnvmapRecord(
                 env.name, str(env.file), env.rotation_deg, pre.env.width, pre.env.height, pre.seconds,
                 self.display_exposure(env), base64.b64encode(envmap_thumbnail_png(_channels(pre.env))).decode(),
-                ldr).to_json())
+                ldr, tuple(light_json(light) for light in env.lights)).to_json())
         return pre
 
     def record(self, case: Case) -> dict:

@@ -27,6 +27,19 @@ class View:
     light: SpotLight | None = None
 
 
+def light_json(light) -> dict:
+    """A point or spot light as its results table: ``type``, ``position`` (m), ``intensity`` (W/sr) and, for a
+    spot, ``target`` and the ``cutoff_angle`` and ``beam_width`` it is rendered with (degrees; Mitsuba's
+    0.75 cutoff when the suite gives no beam width)."""
+    out = {"type": "spot" if isinstance(light, SpotLight) else "point",
+           "position": [float(x) for x in light.position], "intensity": [float(x) for x in light.intensity]}
+    if isinstance(light, SpotLight):
+        beam = 0.75 * light.cutoff_angle if light.beam_width is None else light.beam_width
+        out.update(target=[float(x) for x in light.target], cutoff_angle=float(light.cutoff_angle),
+                   beam_width=float(beam))
+    return out
+
+
 def eye_at(theta_deg: float, distance: float = EYE_DISTANCE, phi_deg: float = -90.0) -> tuple:
     """Eye position at zenith ``theta_deg`` from the table normal, azimuth ``phi_deg`` (from +X), about the centre."""
     th, ph = math.radians(theta_deg), math.radians(phi_deg)

@@ -177,8 +177,9 @@ class CaseRecord:
 @dataclass(frozen=True)
 class EnvmapRecord:
     """An env map as a run saw it: its file, size, precomputation times (s), display exposure, a PNG
-    thumbnail (base64; None in schema version 1 files) and, with ``ldr.capture``, what the LDR capture
-    kept (``realtime_model.inverse_tone_mapping.CaptureStats``)."""
+    thumbnail (base64; None in schema version 1 files), with ``ldr.capture`` what the LDR capture
+    kept (``realtime_model.inverse_tone_mapping.CaptureStats``), and the virtual lights that shine with
+    it (tables of :func:`validation.cases.views.light_json`; None in schema version 1 files)."""
 
     name: str
     file: str
@@ -189,6 +190,7 @@ class EnvmapRecord:
     display_exposure: float
     thumbnail_png: str | None = None
     ldr_capture: dict | None = None
+    lights: tuple | None = None
 
     def to_json(self) -> dict:
         out = {"name": self.name, "file": self.file, "rotation_deg": self.rotation_deg, "width": self.width,
@@ -198,10 +200,13 @@ class EnvmapRecord:
             out["thumbnail_png"] = self.thumbnail_png
         if self.ldr_capture is not None:
             out["ldr_capture"] = dict(self.ldr_capture)
+        if self.lights is not None:
+            out["lights"] = [copy.deepcopy(x) for x in self.lights]
         return out
 
     @classmethod
     def from_json(cls, d: dict) -> "EnvmapRecord":
         ldr = d.get("ldr_capture")
         return cls(d["name"], d["file"], d["rotation_deg"], d["width"], d["height"], dict(d["precompute_seconds"]),
-                   d["display_exposure"], d.get("thumbnail_png"), None if ldr is None else dict(ldr))
+                   d["display_exposure"], d.get("thumbnail_png"), None if ldr is None else dict(ldr),
+                   None if d.get("lights") is None else tuple(copy.deepcopy(x) for x in d["lights"]))

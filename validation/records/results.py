@@ -33,7 +33,7 @@ SWEEP_SCHEMA_VERSION = 1
 #: The versions :func:`read_results` reads.
 READABLE_VERSIONS = (1, 2)
 #: The keys each ``$def`` of the schema gained in version 2 (optional when reading version 1).
-ADDED_IN_2 = {"envmap": ("thumbnail_png",), "image_files": ("gt_png", "rt_png", "error_png"),
+ADDED_IN_2 = {"envmap": ("thumbnail_png", "lights"), "image_files": ("gt_png", "rt_png", "error_png"),
               "physical": ("fresnel_grazing",)}
 #: Longest message of a schema error in :func:`read_results`'s one line (the instance can be a whole table).
 MESSAGE_CHARS = 200

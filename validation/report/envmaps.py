@@ -4,12 +4,29 @@ from __future__ import annotations
 from .page import esc, img
 
 
+def _vec(v) -> str:
+    return "(" + ", ".join(f"{x:g}" for x in v) + ")"
+
+
+def light_text(light: dict) -> str:
+    """One light in words: kind, where it is (and, for a spot, where it points and its cone), its intensity."""
+    where = f"at {_vec(light['position'])} m"
+    if light["type"] == "spot":
+        where += (f" aimed at {_vec(light['target'])}, cutoff {light['cutoff_angle']:g}°, "
+                  f"beam {light['beam_width']:g}°")
+    return f"{light['type']} {where}, intensity {_vec(light['intensity'])} W/sr"
+
+
 def _envmap(em: dict) -> str:
     png = em.get("thumbnail_png")
     pic = img(em["name"], png) if png else "(no thumbnail in these results)"
     pre = ", ".join(f"{k} {v * 1000:.0f} ms" for k, v in em.get("precompute_seconds", {}).items())
+    lights = em.get("lights")
+    lit = ("lights: " + "; ".join(map(light_text, lights)) if lights else "no virtual lights") if lights is not None \
+        else "lights: not in these results"
     return (f"<figure>{pic}<figcaption><code>{esc(em['name'])}</code> {em['width']}×{em['height']}, "
-            f"rotation {em['rotation_deg']:g}°<br><span class='small'>precompute: {pre}</span></figcaption></figure>")
+            f"rotation {em['rotation_deg']:g}°<br><span class='small'>{esc(lit)}<br>precompute: {pre}</span>"
+            f"</figcaption></figure>")
 
 
 def envmaps_section(data, ctx) -> str | None:
