@@ -25,7 +25,7 @@ from ..analysis.scoring import Z_RESOLVED, display_record, error_record
 from ..config import Case, Suite
 from ..gt import physical as _phys
 from ..gt.scene import AngleRender, case_seed, decor_bsdf_dict, render_cached
-from ..records.angle import CaseRecord, EnvmapRecord, GTRecord, MaterialParams, RTRecord
+from ..records.angle import CaseRecord, EnvmapRecord, GTRecord, MaterialParams
 from ..reference.fresnel import grazing_fresnel_table
 from ..reference.monte_carlo import EnvSampler
 from ..reference.quadrature import exact_irradiance_up
@@ -115,7 +115,7 @@ class AngleCases:
         if ladder is not None:
             err["marginal"] = marginal([st.to_json() for st in ladder])
         return CaseRecord(m.name, MaterialParams(tuple(m.base_color), m.roughness, m.metallic), env.name,
-                          case.theta_deg, case.phi_deg, GTRecord.of(gt, cached), RTRecord.of(rt, s.as_dict()),
+                          case.theta_deg, case.phi_deg, GTRecord.of(gt, cached), rt,
                           {"diffuse_rgb": diffuse_exact}, err, physical, ladder)
 
     def _ladder(self, case: Case, pre, gt, diffuse_exact, rt, seed: int) -> tuple:

@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
-
 import numpy as np
 
 from realtime_model import envmap as _envmap
@@ -17,6 +15,7 @@ from realtime_model import pipeline as _pipe
 from realtime_model._dr import Array3f, dr
 
 from ..io.exr import read_envmap
+from ..records.angle import RTRecord
 
 
 #: Pixels shaded to time the shader (scaled to one million).
@@ -43,7 +42,6 @@ def shading_ms_per_mpx(pre, material) -> float:
     return dt * 1000.0 * (1_000_000 / TIMING_PIXELS)
 
 
-
 def precompute_ms(pre) -> float:
     """Measured milliseconds of the per-map precomputation (SH + dual-paraboloid mips), warm.
 
@@ -52,15 +50,6 @@ def precompute_ms(pre) -> float:
     """
     again = _pipe.precompute(pre.env, pre.settings, pre.lut)
     return 1000.0 * (again.seconds["sh"] + again.seconds["dual_paraboloid"])
-
-
-@dataclass
-class RTResult:
-    rgb: list
-    seconds: float
-    diffuse: list
-    specular: list
-    lights: list
 
 
 class RealtimeHarness:
@@ -99,8 +88,9 @@ class RealtimeHarness:
         return self._ldr[key]
 
     def shade(self, pre: _pipe.Precomputed, material: _pipe.Material, theta_deg: float, phi_deg: float,
-              lights=()) -> RTResult:
-        """Shade the centre of the patch (the origin) towards (theta, phi), env map plus ``lights``."""
+              lights=()) -> RTRecord:
+        """Shade the centre of the patch (the origin) towards (theta, phi), env map plus ``lights``: the value,
+        its terms, the time it took and the settings of ``pre``."""
         t0 = time.perf_counter()
         wo = _pipe.view_direction(theta_deg, phi_deg)
         terms = _pipe.shade_plane_terms(pre, material, Array3f(*[float(x) for x in wo]), lights)
@@ -109,5 +99,6 @@ class RealtimeHarness:
         seconds = time.perf_counter() - t0
 
         def rgb(v):
-            return [float(np.asarray(v[c])[0]) for c in range(3)]
-        return RTResult(rgb(L), seconds, rgb(terms["diffuse"]), rgb(terms["specular"]), rgb(terms["lights"]))
+            return tuple(float(np.asarray(v[c])[0]) for c in range(3))
+        return RTRecord(rgb(L), rgb(terms["diffuse"]), rgb(terms["specular"]), rgb(terms["lights"]), seconds,
+                        pre.settings.as_dict())

@@ -20,6 +20,7 @@ key (:meth:`ImageRender.key_doc`) and what :func:`render_gt` renders.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 from dataclasses import dataclass
 
@@ -75,11 +76,9 @@ class ImageRender:
                 "width": int(self.width_px), "seed": int(self.seed)}
 
     def with_seed(self, seed: int) -> "ImageRender":
-        import dataclasses
         return dataclasses.replace(self, seed=int(seed))
 
     def as_physical(self) -> "ImageRender":
-        import dataclasses
         return dataclasses.replace(self, physical=True)
 
 

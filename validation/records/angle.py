@@ -66,11 +66,6 @@ class RTRecord:
     seconds: float
     settings: dict
 
-    @classmethod
-    def of(cls, rt, settings: dict) -> "RTRecord":
-        """The record of a :class:`validation.cases.harness.RTResult` shaded with ``settings``."""
-        return cls(tuple(rt.rgb), tuple(rt.diffuse), tuple(rt.specular), tuple(rt.lights), rt.seconds, settings)
-
     def to_json(self) -> dict:
         return {"rgb": list(self.rgb), "diffuse": list(self.diffuse), "specular": list(self.specular),
                 "lights": list(self.lights), "seconds": self.seconds, "settings": copy.deepcopy(self.settings)}
