@@ -19,4 +19,3 @@ def tune(data: dict, metric: str, limit: float):
     """The cheapest point (by measured ``frame_ms``) with ``metric <= limit``, or None."""
     ok = [p for p in data["points"] if p[metric] <= limit]
     return min(ok, key=lambda p: p["frame_ms"]) if ok else None
-

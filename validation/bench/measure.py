@@ -51,6 +51,7 @@ from ..io.errors import InputError
 from ..records.bench import BENCH_SCHEMA, SEED_FORWARD_4K_MS, SEED_SIZES, SEED_TABLE_1, STAGES
 from ..records.provenance import versions
 
+
 def parse_sizes(text: str) -> list:
     out = []
     for item in text.split(","):

@@ -110,5 +110,3 @@ def procedural(name: str, res: int = 256, seed: int = 1) -> DecorMaps:
     return DecorMaps(name, np.clip(c, 0, 1).astype(np.float32), np.clip(rough, 0, 1).astype(np.float32),
                      np.clip(metal, 0, 1).astype(np.float32), normals_from_height(height, rep).astype(np.float32),
                      rep)
-
-

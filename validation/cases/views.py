@@ -60,5 +60,3 @@ def named_views() -> dict:
         "grazing_80": View("grazing_80", eye_at(80.0)),
         "grazing_85": View("grazing_85", eye_at(85.0)),
     }
-
-

@@ -71,8 +71,6 @@ def fresnel_schlick(cos_theta, F0) -> np.ndarray:
     return F0 + (1 - F0) * (1 - c) ** 5
 
 
-
-
 def ior_to_F0(ior: float) -> float:
     return ((ior - 1) / (ior + 1)) ** 2
 
