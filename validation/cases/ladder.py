@@ -55,14 +55,6 @@ def exact_specular(sampler: EnvSampler, wo, material: _pipe.Material, gt_stderr_
         pairs = min(pairs * 4, MC_MAX_PAIRS)
 
 
-def case_ladder(pre: _pipe.Precomputed, sampler: EnvSampler, material: _pipe.Material, theta_deg: float,
-                phi_deg: float, gt, diffuse_exact, rt, seed: int = 0, rt_ldr=None) -> list:
-    """The ladder of one case as its results tables ``{step, rgb, rel_error}`` (plus ``stderr``, ``pairs``,
-    ``z`` for ``exact``): the JSON of :func:`ladder_steps`, which takes the same arguments."""
-    return [st.to_json() for st in ladder_steps(pre, sampler, material, theta_deg, phi_deg, gt, diffuse_exact, rt,
-                                                seed, rt_ldr)]
-
-
 def ladder_steps(pre: _pipe.Precomputed, sampler: EnvSampler, material: _pipe.Material, theta_deg: float,
                  phi_deg: float, gt, diffuse_exact, rt, seed: int = 0, rt_ldr=None) -> list:
     """The :class:`~validation.records.angle.LadderStep` records of one case.
