@@ -1,10 +1,16 @@
 """A fixed small suite's results do not change when the code is reorganised.
 
-``tests/fixtures/behaviour_results.json`` holds the results of ``behaviour_suite.toml`` as the code
-wrote them before ``validation/`` was split into layers (timings, dates, paths and versions taken
-out). A run of the same suite now must reproduce every value in it exactly: each case's GT, real-time
-terms, errors, ladder and physical counterpart, the image metrics, the Pareto points and the GT noise
-study. Keys the results gained since (schema version 2) are allowed; none may be lost or changed.
+``tests/fixtures/behaviour_results.json`` holds the results of ``behaviour_suite.toml`` (timings, dates,
+paths and versions taken out). A run of the same suite now must reproduce every value in it exactly:
+each case's GT, real-time terms, errors, exact reference, ladder and physical counterpart, the image
+metrics, the Pareto points and the GT noise study. Keys the results gain later are allowed; none may be
+lost or changed.
+
+The file was written by the code before ``validation/`` was split into layers, and written again by
+schema version 3, whose GT is meant to differ: its footprint on the table is a small square at every
+theta instead of a strip 1/cos(theta) long (the suite's flashlight cases at 85 degrees moved by up to
+0.55 %, the others by 0.03 % or less, the image cases not at all), and the exact reference has its own
+record, with the punctual lights in float64 and fewer Monte Carlo pairs where the GT noise allows.
 """
 import json
 import subprocess

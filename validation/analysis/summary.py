@@ -34,7 +34,7 @@ def gt_noise(c) -> float:
 
 def by_env_material_theta(cases: list) -> dict:
     """Per (envmap, material, theta): mean rel error over phi, worst phi, mean GT noise, max |z|, SH part,
-    largest display code difference."""
+    largest display code difference, and the phi of the GT-suspect cases (``suspect_phi``)."""
     out = {}
     for key, cs in _group(cases).items():
         rels = np.array([rel_error(c) for c in cs])
@@ -51,5 +51,6 @@ def by_env_material_theta(cases: list) -> dict:
                                 default=float("nan")),
                     "code_se": float(np.mean([c["error"]["display"]["gt_stderr_code"] for c in cs
                                               if "display" in c["error"]] or [float("nan")])),
+                    "suspect_phi": [c["phi_deg"] for c in cs if c.get("gt_suspect")],
                     "n": len(cs)}
     return out

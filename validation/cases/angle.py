@@ -4,7 +4,9 @@
 (:class:`validation.records.angle.CaseRecord`): the GT of the patch
 (:class:`validation.gt.scene.AngleRender`, through the GT cache), the real-time value at the patch
 centre (:class:`validation.cases.harness.RealtimeHarness`), the errors
-(:mod:`validation.analysis.scoring`), the exact diffuse term, the physical counterpart
+(:mod:`validation.analysis.scoring`), the exact diffuse term, the exact reference and its check of
+the GT (:func:`validation.cases.ladder.exact_reference`, :mod:`validation.analysis.gt_check`), what
+the lights do across the GT's footprint (:meth:`AngleCases.footprint`), the physical counterpart
 (:mod:`validation.gt.physical`) and the approximation ladder (:mod:`validation.cases.ladder`). It
 holds what is computed once per env map: the precomputation, the exact irradiance, the Monte Carlo
 sampler, the display exposure and the env map's record.
@@ -18,21 +20,24 @@ import math
 import numpy as np
 
 from realtime_model import envmap as _envmap
+from realtime_model.pipeline import view_direction
 from realtime_model.tone_mapping import key_exposure, luminance
 
+from ..analysis.gt_check import FOOTPRINT_TOLERANCE, is_suspect
 from ..analysis.ladder import marginal
 from ..analysis.scoring import Z_RESOLVED, display_record, error_record
 from ..config import Case, Suite
 from ..gt import physical as _phys
-from ..gt.scene import AngleRender, case_seed, decor_bsdf_dict, render_cached
+from ..gt.scene import PATCH_HALF_SIZE, AngleRender, case_seed, decor_bsdf_dict, render_cached
 from ..records.angle import CaseRecord, EnvmapRecord, GTRecord, MaterialParams
 from ..reference.fresnel import grazing_fresnel_table
+from ..reference.lights import footprint_light_stats
 from ..reference.monte_carlo import EnvSampler
 from ..reference.quadrature import exact_irradiance_up
 from .harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx
 from .image import envmap_thumbnail_png
 from .views import light_json
-from .ladder import ladder_steps
+from .ladder import exact_reference, ladder_steps
 
 #: View zeniths of the report's Fresnel table (Schlick against exact, per material).
 GRAZING_THETAS = (80.0, 85.0, 89.0, 89.9)
@@ -82,7 +87,7 @@ class AngleCases:
         pre = self.harness.precomputed(env)
         if env.name not in self._exact_E:
             self._exact_E[env.name] = exact_irradiance_up(pre.env)
-            self._samplers = {env.name: EnvSampler.build(pre.env)} if self.suite.ladder else {}
+            self._samplers = {env.name: EnvSampler.build(pre.env)} if self.suite.exact else {}
             ldr = dataclasses.asdict(self.harness.ldr_precomputed(env)[1]) if self.with_ldr else None
             self.envmaps.append(EnvmapRecord(
                 env.name, str(env.file), env.rotation_deg, pre.env.width, pre.env.height, pre.seconds,
@@ -111,28 +116,46 @@ class AngleCases:
                                  if gt.luminance > 0 else None)
         spec = self.suite.physical_spec(m.name)
         physical = self._physical(case, spec, gt, rt, seed) if spec is not None else None
-        ladder = self._ladder(case, pre, gt, diffuse_exact, rt, seed) if self.suite.ladder else None
+        exact = self.exact(case, gt, diffuse_exact, seed) if self.suite.exact else None
+        ladder = self._ladder(case, pre, gt, exact, rt) if self.suite.ladder else None
         if ladder is not None:
             err["marginal"] = marginal([st.to_json() for st in ladder])
+        suspect = exact is not None and is_suspect(exact.z, (exact.confirm or {}).get("z"))
         return CaseRecord(m.name, MaterialParams(tuple(m.base_color), m.roughness, m.metallic), env.name,
                           case.theta_deg, case.phi_deg, GTRecord.of(gt, cached), rt,
-                          {"diffuse_rgb": diffuse_exact}, err, physical, ladder)
+                          {"diffuse_rgb": diffuse_exact}, err, physical, ladder, exact, suspect,
+                          self.footprint(case, gt) if env.lights else None)
 
-    def _ladder(self, case: Case, pre, gt, diffuse_exact, rt, seed: int) -> tuple:
-        """The case's approximation ladder, its exact step confirmed by a second GT if it is an outlier."""
+    def exact(self, case: Case, gt, diffuse_exact, seed: int):
+        """The case's exact reference (:func:`~validation.cases.ladder.exact_reference`), with an
+        independent GT (:meth:`confirmation`) when its z is an outlier."""
+        env = case.envmap
+        ex = exact_reference(self._samplers[env.name], case.material, case.theta_deg, case.phi_deg, gt,
+                             diffuse_exact, env.lights, seed)
+        confirm = self.confirmation(case, ex.rgb, ex.stderr, ex.z)
+        return ex if confirm is None else dataclasses.replace(ex, confirm=confirm)
+
+    def footprint(self, case: Case, gt) -> dict:
+        """What the env map's lights do across the GT's square footprint (half-side
+        :data:`~validation.gt.scene.PATCH_HALF_SIZE`): the luminance of the footprint's mean minus the
+        centre value the model computes (``light_bias``), its spread (max - min, ``light_spread``), and
+        whether that spread is within :data:`FOOTPRINT_TOLERANCE` of the GT's standard error (``ok``)."""
+        m = case.material
+        wo = view_direction(case.theta_deg, case.phi_deg)
+        st = footprint_light_stats(case.envmap.lights, wo, m.base_color, m.roughness, m.metallic,
+                                   PATCH_HALF_SIZE, case.phi_deg)
+        return {"half_size_m": PATCH_HALF_SIZE, "light_bias": float(luminance(st["mean"] - st["centre"])),
+                "light_spread": st["spread_luminance"],
+                "ok": bool(st["spread_luminance"] <= FOOTPRINT_TOLERANCE * gt.stderr_luminance)}
+
+    def _ladder(self, case: Case, pre, gt, exact, rt) -> tuple:
+        """The case's approximation ladder, from its exact reference."""
         env, m = case.envmap, case.material
         rt_ldr = None
         if self.with_ldr:
             rt_ldr = self.harness.shade(self.harness.ldr_precomputed(env)[0], m, case.theta_deg, case.phi_deg,
                                         env.lights)
-        steps = ladder_steps(pre, self._samplers[env.name], m, case.theta_deg, case.phi_deg, gt, diffuse_exact, rt,
-                             seed, rt_ldr)
-        for i, st in enumerate(steps):
-            if st.step == "exact":
-                confirm = self.confirmation(case, st.rgb, st.stderr, st.z)
-                if confirm is not None:
-                    steps[i] = dataclasses.replace(st, confirm=confirm)
-        return tuple(steps)
+        return tuple(ladder_steps(pre, m, case.theta_deg, case.phi_deg, gt, exact, rt, rt_ldr))
 
     def _physical(self, case: Case, spec, gt, rt, seed: int) -> dict:
         """GT of the physical counterpart (same seed as the model's GT), and the model error against it.
@@ -165,7 +188,8 @@ class AngleCases:
 
         Among hundreds of cases a few |z| > 3 are expected from noise alone (0.27 % each); a convention
         or estimator bug shows up again in an independent render, noise does not. The second render
-        is recorded beside the first (``exact.confirm``), never in its place; None when not needed.
+        is recorded beside the first (``exact.confirm``), never in its place; None when not needed. A
+        case whose re-render is an outlier too is GT-suspect (:func:`validation.analysis.gt_check.is_suspect`).
         """
         if z is None or abs(z) <= Z_RESOLVED:
             return None

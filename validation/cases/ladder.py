@@ -4,8 +4,10 @@ r"""The approximation ladder of a case: from GT to the full real-time pipeline, 
 step            value (RGB radiance towards the viewer)
 ==============  =================================================================================
 ``gt``          Mitsuba 3 GT of the case
-``exact``       exact diffuse (float64 quadrature of the irradiance) + specular by MIS Monte Carlo
-                from the equirect map (:mod:`validation.reference.monte_carlo`); must agree with ``gt``
+``exact``       exact diffuse (float64 quadrature of the irradiance) + exact punctual lights at the
+                patch centre (:mod:`validation.reference.lights`) + specular by MIS Monte Carlo from
+                the equirect map (:mod:`validation.reference.monte_carlo`): :func:`exact_reference`,
+                which must agree with ``gt`` (:mod:`validation.analysis.gt_check`)
 ``sh_diffuse``  the diffuse term from SH irradiance (order and window as set); specular exact
 ``dp_filtered`` specular by filtered importance sampling of the dual-paraboloid mips, without the
                 split sum (:func:`realtime_model.split_sum.specular_filtered_is`)
@@ -23,6 +25,8 @@ the steps' names are :data:`validation.records.vocabulary.LADDER_STEPS`. Steps a
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from realtime_model import pipeline as _pipe
@@ -31,14 +35,15 @@ from realtime_model._dr import Array3f
 from realtime_model.microfacet import base_color_to_F0
 from realtime_model.tone_mapping import luminance
 
-from ..records.angle import LadderStep
+from ..records.angle import ExactRecord, LadderStep
+from ..reference.lights import lights_radiance_float64
 from ..reference.monte_carlo import EnvSampler, specular_mc
 from ..reference.quadrature import specular_albedo_quadrature
 
 #: The exact step's Monte Carlo error is driven below this fraction of the GT standard error.
 MC_NOISE_FRACTION = 0.5
 #: Bounds on the Monte Carlo sample pairs of the exact step.
-MC_MIN_PAIRS, MC_MAX_PAIRS = 1 << 20, 1 << 22
+MC_MIN_PAIRS, MC_MAX_PAIRS = 1 << 18, 1 << 22
 
 
 def _rgb(v) -> np.ndarray:
@@ -46,18 +51,46 @@ def _rgb(v) -> np.ndarray:
 
 
 def exact_specular(sampler: EnvSampler, wo, material: _pipe.Material, gt_stderr_luminance: float, seed: int):
-    """MIS Monte Carlo specular with noise below :data:`MC_NOISE_FRACTION` of the GT's (within the bounds)."""
+    """MIS Monte Carlo specular with noise below :data:`MC_NOISE_FRACTION` of the GT's (within the bounds).
+
+    A first estimate with :data:`MC_MIN_PAIRS` pairs gives the noise per pair; if it is not enough,
+    one more estimate is made with the pairs it says are needed (whole batches, at most
+    :data:`MC_MAX_PAIRS`), with its own random numbers."""
     pairs = MC_MIN_PAIRS
-    while True:
-        mean, se = specular_mc(sampler, wo, material.base_color, material.roughness, material.metallic, pairs, seed)
-        if float(luminance(se)) <= MC_NOISE_FRACTION * gt_stderr_luminance or pairs >= MC_MAX_PAIRS:
-            return mean, se, pairs
-        pairs = min(pairs * 4, MC_MAX_PAIRS)
+    mean, se = specular_mc(sampler, wo, material.base_color, material.roughness, material.metallic, pairs, seed)
+    target = MC_NOISE_FRACTION * gt_stderr_luminance
+    se_y = float(luminance(se))
+    if se_y <= target:
+        return mean, se, pairs
+    need = pairs * (se_y / target) ** 2 if target > 0 else MC_MAX_PAIRS
+    pairs = int(min(MC_MAX_PAIRS, max(2 * MC_MIN_PAIRS, math.ceil(need / MC_MIN_PAIRS) * MC_MIN_PAIRS)))
+    mean, se = specular_mc(sampler, wo, material.base_color, material.roughness, material.metallic, pairs,
+                           seed + 7919)
+    return mean, se, pairs
 
 
-def ladder_steps(pre: _pipe.Precomputed, sampler: EnvSampler, material: _pipe.Material, theta_deg: float,
-                 phi_deg: float, gt, diffuse_exact, rt, seed: int = 0, rt_ldr=None) -> list:
-    """The :class:`~validation.records.angle.LadderStep` records of one case.
+def exact_reference(sampler: EnvSampler, material: _pipe.Material, theta_deg: float, phi_deg: float, gt,
+                    diffuse_exact, lights=(), seed: int = 0) -> ExactRecord:
+    """The exact value of a case at the patch centre and its z against the GT (module docstring's ``exact``).
+
+    ``diffuse_exact``: the exact diffuse term (RGB); ``lights``: the env map's punctual lights, added
+    by their float64 reference. ``confirm`` is left to the caller, who can re-render the GT.
+    """
+    wo = _pipe.view_direction(theta_deg, phi_deg)
+    spec, spec_se, pairs = exact_specular(sampler, wo, material, gt.stderr_luminance, seed)
+    rgb = (np.asarray(diffuse_exact, float) + spec
+           + lights_radiance_float64(lights, wo, material.base_color, material.roughness, material.metallic))
+    # luminance of the channel errors: an upper bound of the luminance's error (triangle inequality)
+    se = float(np.hypot(float(luminance(spec_se)), gt.stderr_luminance))
+    z = (float(luminance(rgb)) - float(gt.luminance)) / se if se > 0 else None
+    return ExactRecord(tuple(float(x) for x in rgb), tuple(float(x) for x in spec), tuple(float(x) for x in spec_se),
+                       int(pairs), z)
+
+
+def ladder_steps(pre: _pipe.Precomputed, material: _pipe.Material, theta_deg: float, phi_deg: float, gt,
+                 exact: ExactRecord, rt, rt_ldr=None) -> list:
+    """The :class:`~validation.records.angle.LadderStep` records of one case, from its GT, exact reference
+    (:func:`exact_reference`) and real-time value.
 
     ``rt_ldr`` is the real-time result lit by the LDR-captured map (the ``ldr_capture`` step), or None.
     """
@@ -66,11 +99,9 @@ def ladder_steps(pre: _pipe.Precomputed, sampler: EnvSampler, material: _pipe.Ma
     wo_d = Array3f(*[float(x) for x in wo])
     m, r = material.metallic, material.roughness
     c = np.asarray(material.base_color, float)
-    spec_exact, spec_se, pairs = exact_specular(sampler, wo, material, gt.stderr_luminance, seed)
-    # punctual lights are analytic in the model: exact at the patch centre, the same in every step
-    lights = np.asarray(rt.lights, float)
-    diffuse_exact = np.asarray(diffuse_exact, float) + lights
-    rt_diffuse = np.asarray(rt.diffuse, float) + lights
+    # punctual lights are analytic in the model, the same in every step after the exact one
+    rt_diffuse = np.asarray(rt.diffuse, float) + np.asarray(rt.lights, float)
+    spec_exact = np.asarray(exact.specular, float)
     sp = s.specular
     fis = _rgb(_ss.specular_filtered_is(pre.dp, wo_d, material.base_color, r, m, sp.samples, sp.lod_bias,
                                         sp.sequence, sp.lod_formula))
@@ -78,7 +109,7 @@ def ladder_steps(pre: _pipe.Precomputed, sampler: EnvSampler, material: _pipe.Ma
     first = _rgb(_ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula))
     F0 = base_color_to_F0(c, m)
     albedo = specular_albedo_quadrature(float(wo[2]), r, F0)
-    values = [("gt", np.asarray(gt.rgb, float)), ("exact", diffuse_exact + spec_exact)]
+    values = [("gt", np.asarray(gt.rgb, float)), ("exact", np.asarray(exact.rgb, float))]
     if m < 1.0:
         values.append(("sh_diffuse", rt_diffuse + spec_exact))
     values += [("dp_filtered", rt_diffuse + fis), ("split_sum", rt_diffuse + first * albedo),
@@ -86,14 +117,5 @@ def ladder_steps(pre: _pipe.Precomputed, sampler: EnvSampler, material: _pipe.Ma
     if rt_ldr is not None:
         values.append(("ldr_capture", np.asarray(rt_ldr.rgb, float)))
     y_gt = float(gt.luminance)
-    out = []
-    for name, rgb in values:
-        rel = (float(luminance(rgb)) - y_gt) / y_gt if y_gt > 0 else None
-        mc = {}
-        if name == "exact":
-            # luminance of the channel errors: an upper bound of the luminance's error (triangle inequality)
-            se_y = float(luminance(spec_se))
-            mc = {"stderr": tuple(float(x) for x in spec_se), "pairs": int(pairs),
-                  "z": (float(luminance(rgb)) - y_gt) / float(np.hypot(se_y, gt.stderr_luminance))}
-        out.append(LadderStep(name, tuple(float(x) for x in rgb), rel, **mc))
-    return out
+    return [LadderStep(name, tuple(float(x) for x in rgb),
+                       (float(luminance(rgb)) - y_gt) / y_gt if y_gt > 0 else None) for name, rgb in values]

@@ -40,14 +40,22 @@ def main(args) -> int:
     one = dataclasses.replace(suite, ladder=True)
     rec = AngleCases(one, gt_cache(args)).record(Case(mats[args.material], envs[args.envmap], args.theta, args.phi))
     if args.json:
-        print(json.dumps({k: rec[k] for k in ("material", "envmap", "theta_deg", "phi_deg", "ladder")}))
+        print(json.dumps({k: rec[k] for k in ("material", "envmap", "theta_deg", "phi_deg", "ladder", "exact",
+                                              "gt_suspect")}))
         return 0
     print(f"# {args.material} under {args.envmap}, theta={args.theta:g} phi={args.phi:g} "
           f"(GT {suite.spp} spp; errors relative to GT luminance)")
     d = marginal(rec["ladder"])
+    ex = rec["exact"]
     for s in rec["ladder"]:
         step = s["step"]
-        extra = f"  z vs GT {s['z']:+.2f}" if step == "exact" else ""
+        extra = ""
+        if step == "exact":
+            extra = f"  z vs GT {ex['z']:+.2f}" if ex["z"] is not None else ""
+            if "confirm" in ex:
+                extra += f", independent GT z {ex['confirm']['z']:+.2f}"
+            if rec["gt_suspect"]:
+                extra += "  GT-SUSPECT: GT and the exact reference disagree beyond noise"
         cause = f"  {100 * d[step]:+8.2f}%  {LADDER_CAUSES[step]}" if step in d else ""
         print(f"{step:12s} rel {100 * s['rel_error']:+8.2f}%{cause}{extra}")
     return 0

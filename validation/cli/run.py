@@ -1,4 +1,9 @@
-"""``decorval run SUITE.toml --out DIR``: run a suite into DIR/results.json, then DIR/report.html."""
+"""``decorval run SUITE.toml --out DIR``: run a suite into DIR/results.json, then DIR/report.html.
+
+Exit status 1 when a case is GT-suspect (:mod:`validation.analysis.gt_check`), after both files are
+written and a warning has named the cases, unless ``--allow-suspect-gt``: a GT that disagrees with the
+exact reference is a bug to find before the errors are read, as NaN is.
+"""
 from __future__ import annotations
 
 import sys
@@ -14,6 +19,8 @@ def add_parser(sub) -> None:
     r.add_argument("--quiet", action="store_true", help="no per-case progress lines")
     r.add_argument("--fresh", action="store_true",
                    help="start over instead of resuming an interrupted run in --out (same suite, settings, code)")
+    r.add_argument("--allow-suspect-gt", action="store_true",
+                   help="exit 0 even when cases are GT-suspect (they are still flagged and reported)")
     add_set_arg(r)
     add_gt_cache_args(r)
     r.set_defaults(func=main)
@@ -33,4 +40,9 @@ def main(args) -> int:
     cache_line(cache)
     rep = build_report(data, out / "report.html", results_dir=out)
     print(f"decorval: wrote {out / 'results.json'} and {rep}", file=sys.stderr)
+    suspect = data["gt_check"]["suspect"]
+    if suspect and not args.allow_suspect_gt:
+        print(f"decorval: error: {len(suspect)} GT-suspect cases (named above; gt_suspect in results.json); "
+              f"--allow-suspect-gt to accept them", file=sys.stderr)
+        return 1
     return 0

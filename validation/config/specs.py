@@ -101,11 +101,17 @@ class Suite:
     phi_deg: tuple
     settings: RealtimeSettings = field(default_factory=RealtimeSettings)
     ladder: bool = True
+    cross_check: bool = True
     pareto: tuple = ()
     physical: bool = True
     physical_specs: tuple = ()  # ((material name, PhysicalSpec or None), ...)
     images: ImagesSpec | None = None
     stability: bool = False
+
+    @property
+    def exact(self) -> bool:
+        """Whether every case gets its exact reference: the ladder needs it, the GT cross-check is it."""
+        return self.ladder or self.cross_check
 
     def physical_spec(self, material_name: str):
         """The physical counterpart of a material, or None (no conductor given for a metal, or physical off)."""

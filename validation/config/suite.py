@@ -7,6 +7,8 @@ cases are the product materials x envmaps x theta x phi. Keys::
     spp = 1024                     # GT samples per pixel (required, >= 2)
     gt_pixels = 32                 # optional: film side of a GT render
     ladder = true                  # optional: evaluate the approximation ladder of every case
+    cross_check = true             # optional: check every GT against the exact reference (the ladder's
+                                   #   exact step; with the ladder off, that step alone)
     pareto = ["specular.samples=8,32,128", "dp.resolution=128,256"]
                                    # optional: a speed-accuracy sweep on the run's own GT
     [settings]                     # optional: real-time model knobs (realtime_model.settings)

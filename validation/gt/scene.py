@@ -7,16 +7,26 @@ Scene of an angle case (world Z up, see ``docs/conventions.md``):
 - the room: Mitsuba's ``envmap`` with
   ``to_world = rotate_z(rotation_deg) @ rotate([1, 0, 0], 90)``;
 - the eye: an ``orthographic`` camera looking at the origin from the view
-  direction :math:`\omega_o(\theta_o, \phi_o)`, imaging a small patch with a
-  ``pixels x pixels`` film, ``box`` reconstruction filter and the
-  ``independent`` sampler;
+  direction :math:`\omega_o(\theta_o, \phi_o)` with a ``pixels x pixels``
+  film, ``box`` reconstruction filter and the ``independent`` sampler. Its
+  film is :math:`2a \times 2a\cos\theta_o` (:data:`PATCH_HALF_SIZE` a), the
+  short side along the tilt axis, so that its footprint on the table is the
+  square :math:`2a \times 2a` around the patch centre at every
+  :math:`\theta_o` up to 89.9 degrees (an unscaled film would see a strip
+  :math:`2a/\cos\theta_o` long); the camera sits :data:`CAMERA_DISTANCE` from
+  the patch, close enough that float32 ray origins stay well inside the
+  footprint at grazing views;
 - the integrator: ``direct`` (emitter + BSDF sampling with MIS). For a lone
   convex plane under distant light this is exact: no light path has more than
   one bounce.
 
-Because the material is uniform and the light distant, every pixel has the
-same expectation, and with a box filter and independent sampling the pixels
-are independent estimates of it. The GT is their mean,
+The material is uniform and the map distant, so every pixel has the same
+expectation under the map alone; a punctual light at finite distance varies
+across the footprint, which is why the footprint is kept a small square
+(:func:`validation.reference.lights.footprint_light_stats` measures what is
+left: the footprint's mean against the centre value the model computes). With
+a box filter and independent sampling the pixels are independent estimates of
+the footprint's mean radiance. The GT is their mean,
 
 .. math:: \hat L = \frac1P\sum_p L_p, \qquad \mathrm{SE}(\hat L) = \frac{s_L}{\sqrt P}
 
@@ -43,8 +53,13 @@ from .variant import mi
 
 #: Film side of a GT render, in pixels: P = GT_PIXELS**2 independent estimates.
 GT_PIXELS = 32
-#: Half-size of the imaged patch, in scene units (the plane is 20 x 20).
-PATCH_HALF_SIZE = 0.01
+#: Half-side of the GT's square footprint on the table, in metres (the plane is 20 x 20 m): 2 um, so that a
+#: light 0.2 m away changes the radiance of a matte finish across it by ~6e-5 of its value (max - min), and
+#: the footprint's mean differs from the centre value by ~1e-10 (module docstring).
+PATCH_HALF_SIZE = 2e-6
+#: Distance of the GT camera from the patch centre along the view, in metres: float32 ray origins are then
+#: resolved to ~1e-9 m across the view, ~5e-7 m on the table at 89.9 degrees (x 1/cos theta).
+CAMERA_DISTANCE = 0.01
 
 
 _BITMAPS: dict = {}
@@ -75,20 +90,36 @@ def decor_bsdf_dict(base_color, roughness, metallic) -> dict:
 
 
 def sensor_dict(theta_deg: float, phi_deg: float, spp: int, pixels: int = GT_PIXELS, seed: int = 0) -> dict:
-    """Orthographic camera on a small patch around the origin, seen from (theta, phi)."""
+    """Orthographic camera whose footprint on the table is the square of half-side :data:`PATCH_HALF_SIZE`
+    around the origin, seen from (theta, phi): the film's y axis (the tilt axis: ``up`` projects onto it) is
+    scaled by cos(theta), which undoes the 1/cos(theta) stretch of its projection onto the table."""
     if not 0.0 <= theta_deg < 90.0:
         raise ValueError(f"theta_deg must be in [0, 90), got {theta_deg}")
     T = mi.ScalarTransform4f
     d = view_direction(theta_deg, phi_deg)
-    origin = [4.0 * float(x) for x in d]
+    origin = [CAMERA_DISTANCE * float(x) for x in d]
     up = [0.0, 0.0, 1.0] if theta_deg > 1.0 else [-math.cos(math.radians(phi_deg)), -math.sin(math.radians(phi_deg)), 0.0]
+    a = PATCH_HALF_SIZE
     return {
         "type": "orthographic",
-        "to_world": T().look_at(origin=origin, target=[0, 0, 0], up=up) @ T().scale([PATCH_HALF_SIZE, PATCH_HALF_SIZE, 1.0]),
+        "near_clip": 0.01 * CAMERA_DISTANCE,
+        "far_clip": 10.0 * CAMERA_DISTANCE,
+        "to_world": T().look_at(origin=origin, target=[0, 0, 0], up=up) @ T().scale([a, a * float(d[2]), 1.0]),
         "film": {"type": "hdrfilm", "width": pixels, "height": pixels, "rfilter": {"type": "box"},
                  "pixel_format": "rgb", "component_format": "float32"},
         "sampler": {"type": "independent", "sample_count": int(spp), "seed": int(seed)},
     }
+
+
+def gt_settings(pixels: int) -> dict:
+    """How an angle case's GT is rendered, for ``results.json``: the integrator, film, sampler, BSDF and
+    the camera, with the footprint it sees on the table (a square of side ``footprint_m`` metres at every
+    theta; ``patch_half_size`` is half of it)."""
+    return {"integrator": "direct", "pixels": int(pixels), "sampler": "independent", "bsdf": "decor_ggx",
+            "patch_half_size": PATCH_HALF_SIZE, "footprint_m": 2.0 * PATCH_HALF_SIZE,
+            "camera": (f"orthographic at {CAMERA_DISTANCE:g} m, film {2 * PATCH_HALF_SIZE:g} m x "
+                       f"{2 * PATCH_HALF_SIZE:g} m cos(theta) (short side along the tilt): a "
+                       f"{2 * PATCH_HALF_SIZE:g} m square on the table at every theta")}
 
 
 def case_seed(*key) -> int:

@@ -3,7 +3,8 @@
 Each record is a frozen dataclass; ``to_json()`` is the table written to ``results.json`` and
 ``cases.jsonl`` and ``from_json(d)`` rebuilds the record from that table, so that
 ``from_json(r.to_json()).to_json() == r.to_json()``. Their layouts are the ``$defs`` of
-``results.schema.json`` of the same names (``gt``, ``rt``, ``ladder_step``, ``case``, ``envmap``).
+``results.schema.json`` of the same names (``gt``, ``rt``, ``exact``, ``ladder_step``, ``case``,
+``envmap``).
 
 Tables that are read by name but not worth a class (the ``error`` table, ``physical``, the real-time
 settings) stay plain dicts inside the records; ``to_json`` hands out copies of them, so that a caller
@@ -77,12 +78,42 @@ class RTRecord:
 
 
 @dataclass(frozen=True)
+class ExactRecord:
+    """The exact reference of an angle case and its check of the GT (:func:`validation.cases.ladder.exact_reference`).
+
+    ``rgb``: exact diffuse + exact punctual lights + the Monte Carlo ``specular``, whose standard error
+    ``stderr`` comes from ``pairs`` sample pairs; ``z``: (Y_exact - Y_gt) over the two standard errors
+    combined; ``confirm``: the independent GT re-render of a case whose z was an outlier
+    (:meth:`validation.cases.angle.AngleCases.confirmation`), None when it was not needed.
+    """
+
+    rgb: tuple
+    specular: tuple
+    stderr: tuple
+    pairs: int
+    z: float | None
+    confirm: dict | None = None
+
+    def to_json(self) -> dict:
+        out = {"rgb": list(self.rgb), "specular": list(self.specular), "stderr": list(self.stderr),
+               "pairs": self.pairs, "z": self.z}
+        if self.confirm is not None:
+            out["confirm"] = dict(self.confirm)
+        return out
+
+    @classmethod
+    def from_json(cls, d: dict) -> "ExactRecord":
+        return cls(tuple(d["rgb"]), tuple(d["specular"]), tuple(d["stderr"]), d["pairs"], d["z"],
+                   dict(d["confirm"]) if "confirm" in d else None)
+
+
+@dataclass(frozen=True)
 class LadderStep:
     """One step of the approximation ladder (:mod:`validation.cases.ladder`).
 
-    ``rel_error`` is None where the GT luminance is zero. The Monte Carlo step (``exact``) also has
-    its standard error, sample pairs and z against the GT; ``confirm`` is its independent re-render
-    when that z was an outlier (:meth:`validation.cases.angle.AngleCases.confirmation`).
+    ``rel_error`` is None where the GT luminance is zero. Since schema version 3 the Monte Carlo data
+    of the ``exact`` step are in the case's :class:`ExactRecord`; files of versions 1 and 2 have them
+    here: its standard error, sample pairs and z against the GT, and ``confirm``.
     """
 
     step: str
@@ -134,7 +165,11 @@ class CaseRecord:
     ``reference`` holds the exact diffuse term (``diffuse_rgb``); ``error`` the scores
     (:func:`validation.analysis.scoring.error_record` and the parts :mod:`validation.cases.angle`
     adds); ``physical`` the physical counterpart (suites with ``physical``); ``ladder`` the
-    approximation ladder (suites with ``ladder``). The two optional ones are left out when None.
+    approximation ladder (suites with ``ladder``); ``exact`` the exact reference and its check of the
+    GT (suites with the ladder or ``cross_check``); ``gt_suspect`` whether that check failed twice, with
+    independent GT seeds (:func:`validation.analysis.gt_check.is_suspect`); ``footprint`` what the
+    env map's lights do across the GT's footprint (cases with lights:
+    :meth:`validation.cases.angle.AngleCases.footprint`). The optional ones are left out when None.
     """
 
     material: str
@@ -148,25 +183,34 @@ class CaseRecord:
     error: dict
     physical: dict | None = None
     ladder: tuple | None = None
+    exact: ExactRecord | None = None
+    gt_suspect: bool = False
+    footprint: dict | None = None
 
     def to_json(self) -> dict:
         out = {"material": self.material, "material_params": self.material_params.to_json(),
                "envmap": self.envmap, "theta_deg": self.theta_deg, "phi_deg": self.phi_deg,
                "gt": self.gt.to_json(), "rt": self.rt.to_json(), "reference": copy.deepcopy(self.reference),
-               "error": copy.deepcopy(self.error)}
+               "error": copy.deepcopy(self.error), "gt_suspect": bool(self.gt_suspect)}
         if self.physical is not None:
             out["physical"] = copy.deepcopy(self.physical)
         if self.ladder is not None:
             out["ladder"] = [s.to_json() for s in self.ladder]
+        if self.exact is not None:
+            out["exact"] = self.exact.to_json()
+        if self.footprint is not None:
+            out["footprint"] = copy.deepcopy(self.footprint)
         return out
 
     @classmethod
     def from_json(cls, d: dict) -> "CaseRecord":
-        ladder = d.get("ladder")
+        ladder, exact = d.get("ladder"), d.get("exact")
         return cls(d["material"], MaterialParams.from_json(d["material_params"]), d["envmap"], d["theta_deg"],
                    d["phi_deg"], GTRecord.from_json(d["gt"]), RTRecord.from_json(d["rt"]),
                    copy.deepcopy(d["reference"]), copy.deepcopy(d["error"]), copy.deepcopy(d.get("physical")),
-                   None if ladder is None else tuple(LadderStep.from_json(s) for s in ladder))
+                   None if ladder is None else tuple(LadderStep.from_json(s) for s in ladder),
+                   None if exact is None else ExactRecord.from_json(exact), bool(d.get("gt_suspect", False)),
+                   copy.deepcopy(d.get("footprint")))
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,14 @@ finished (append-only, so a long run loses nothing), while ``results.json`` is r
 (:func:`validation.io.files.write_json`) every few seconds and at the end; an interrupted run leaves
 the last complete state of both on disk.
 
-Versions: 2 added the env maps' ``thumbnail_png``, the image cases' ``files.gt_png``, ``rt_png`` and
-``error_png`` and the angle cases' ``physical.fresnel_grazing``. :func:`read_results` reads both:
-a version-1 file is validated against the same schema with those keys optional (and
-``schema_version`` 1), and returned as it is, without them.
+Versions: 2 added the env maps' ``thumbnail_png`` and ``lights``, the image cases' ``files.gt_png``,
+``rt_png`` and ``error_png`` and the angle cases' ``physical.fresnel_grazing``. 3 changed the GT of the
+angle cases (its footprint on the table is a small square at every theta, ``gt_settings.footprint_m``
+and ``camera``), and added the suite's ``cross_check``, the cases' ``gt_suspect``, ``exact`` (the exact
+reference, whose Monte Carlo data were in the ladder's ``exact`` step before) and ``footprint``, and the
+run's ``gt_check``. :func:`read_results` reads all three: an older file is validated against the same
+schema with the keys added since optional, its ladder's ``exact`` step holding the Monte Carlo data
+(and its ``schema_version``), and returned as it is.
 """
 from __future__ import annotations
 
@@ -27,14 +31,17 @@ from pathlib import Path
 
 from ..io.errors import InputError
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 #: The version of ``sweep.json`` (:mod:`validation.run.sweep`), which has its own layout.
 SWEEP_SCHEMA_VERSION = 1
 #: The versions :func:`read_results` reads.
-READABLE_VERSIONS = (1, 2)
-#: The keys each ``$def`` of the schema gained in version 2 (optional when reading version 1).
-ADDED_IN_2 = {"envmap": ("thumbnail_png", "lights"), "image_files": ("gt_png", "rt_png", "error_png"),
-              "physical": ("fresnel_grazing",)}
+READABLE_VERSIONS = (1, 2, 3)
+#: The required keys each ``$def`` of the schema gained in a version (optional when reading older files).
+ADDED_IN = {
+    2: {"envmap": ("thumbnail_png", "lights"), "image_files": ("gt_png", "rt_png", "error_png"),
+        "physical": ("fresnel_grazing",)},
+    3: {"suite": ("cross_check",), "gt_settings": ("footprint_m", "camera"), "case": ("gt_suspect",)},
+}
 #: Longest message of a schema error in :func:`read_results`'s one line (the instance can be a whole table).
 MESSAGE_CHARS = 200
 
@@ -45,16 +52,23 @@ def _schema_text() -> str:
 
 
 def results_schema(version: int = SCHEMA_VERSION) -> dict:
-    """The JSON Schema of ``results.json`` (a fresh copy); for ``version`` 1, the keys of :data:`ADDED_IN_2`
-    are optional and ``schema_version`` is 1."""
+    """The JSON Schema of ``results.json`` of ``version`` (a fresh copy): for an older version, the keys of
+    :data:`ADDED_IN` since are optional, ``schema_version`` is that version and (before 3) the ladder's
+    ``exact`` step holds the Monte Carlo data."""
     if version not in READABLE_VERSIONS:
         raise ValueError(f"results schema version {version!r}: allowed: {READABLE_VERSIONS}")
     schema = json.loads(_schema_text())
-    if version == 1:
-        schema["properties"]["schema_version"] = {"const": 1}
-        for name, keys in ADDED_IN_2.items():
-            d = schema["$defs"][name]
-            d["required"] = [k for k in d["required"] if k not in keys]
+    schema["properties"]["schema_version"] = {"const": version}
+    for added, defs in ADDED_IN.items():
+        if version < added:
+            for name, keys in defs.items():
+                d = schema["$defs"][name]
+                d["required"] = [k for k in d["required"] if k not in keys]
+    if version < 3:
+        step = schema["$defs"]["ladder_step"]
+        del step["not"]
+        step["if"] = {"required": ["step"], "properties": {"step": {"const": "exact"}}}
+        step["then"] = {"required": ["stderr", "pairs", "z"]}
     return schema
 
 
@@ -83,8 +97,9 @@ def schema_error(data, version: int = SCHEMA_VERSION) -> str | None:
 
 
 def read_results(path) -> dict:
-    """Read a results file of schema version 1 or 2; raise :class:`~validation.io.errors.InputError`, one
-    line naming the file, if it is not one (with the JSON path and message of the first schema error)."""
+    """Read a results file of a schema version in :data:`READABLE_VERSIONS`; raise
+    :class:`~validation.io.errors.InputError`, one line naming the file, if it is not one (with the JSON path
+    and message of the first schema error)."""
     path = Path(path)
     try:
         data = json.loads(path.read_text())
@@ -100,7 +115,7 @@ def read_results(path) -> dict:
     version = data.get("schema_version")
     if isinstance(version, bool) or version not in READABLE_VERSIONS:
         raise InputError(f"{path}: schema_version {version!r}: this decorval reads results of schema version "
-                         f"{' or '.join(map(str, READABLE_VERSIONS))}")
+                         f"{', '.join(map(str, READABLE_VERSIONS[:-1]))} or {READABLE_VERSIONS[-1]}")
     error = schema_error(data, version)
     if error is not None and data.get("non_finite"):
         bad = data["non_finite"]

@@ -21,7 +21,11 @@ CELL_LEGEND = (
     "(against the exact irradiance of the plane; the rest is the specular split sum), and the largest "
     "display-referred difference over φ in 8-bit sRGB code values after the same tone mapping of GT and "
     "real-time values (below 0.5 an 8-bit display shows the same colour; settings <code>display.*</code>). "
-    "Colour: |mean error| from green (0%) to red (≥10%).</p>")
+    "Colour: |mean error| from green (0%) to red (≥10%); grey and hatched: a cell with a GT-suspect case "
+    "(GT and exact reference disagree beyond noise in two independent renders), whose error is not the "
+    "shader's until the GT is fixed.</p>")
+#: Background of a cell holding a GT-suspect case: neutral and hatched, never an error colour.
+SUSPECT_STYLE = "background:repeating-linear-gradient(45deg,#d8d8d8 0 6px,#c4c4c4 6px 12px)"
 #: Ticks of the error axis (percent), linear within ±10 % and logarithmic beyond.
 ERROR_TICKS = (-1000, -300, -100, -30, -10, -5, 0, 5, 10, 30, 100, 300, 1000)
 
@@ -29,7 +33,10 @@ ERROR_TICKS = (-1000, -300, -100, -30, -10, -5, 0, 5, 10, 30, 100, 300, 1000)
 def _cell(s) -> str:
     if s is None:
         return "<td>–</td>"
-    return (f"<td style='background:{cell_color(s['mean'])}'><b>{signed_pct(s['mean'])}</b>"
+    sus = s.get("suspect_phi") or []
+    style = SUSPECT_STYLE if sus else f"background:{cell_color(s['mean'])}"
+    flag = (f"<span class='suspect'>GT-suspect @φ={', '.join(f'{p:g}°' for p in sus)}</span><br>" if sus else "")
+    return (f"<td style='{style}'>{flag}<b>{signed_pct(s['mean'])}</b>"
             f"<br><span class='small'>worst {signed_pct(s['worst'])} @φ={s['worst_phi']:g}°"
             f"<br>±{100 * s['noise']:.2f}% GT σ, max|z|={s['max_abs_z']:.1f}"
             f"<br>SH diffuse part {signed_pct(s['sh'], digits=1)}"

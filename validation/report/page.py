@@ -25,6 +25,8 @@ th{background:#f4f4f4} td.l,th.l{text-align:left}
 .small{color:#666;font-size:0.85em} .thumbs img{margin:4px;border:1px solid #ccc}
 .thumbs figure{display:inline-block;margin:0 8px 8px 0;text-align:center}
 img{max-width:100%;height:auto}
+.suspect{color:#800;font-weight:bold;font-size:0.85em}
+.warn{background:#fff3cd;border:1px solid #e0c060;padding:6px 10px}
 """
 
 esc = html.escape

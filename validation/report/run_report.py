@@ -13,7 +13,7 @@ import numpy as np
 
 from ..analysis.scoring import Z_RESOLVED
 from ..analysis.summary import rel_error
-from . import accuracy, envmaps, images, ladder, noise, physical, stability, sweep
+from . import accuracy, envmaps, gt_check, images, ladder, noise, physical, stability, sweep
 from .context import ReportContext
 from .page import esc, html_page
 
@@ -21,6 +21,7 @@ from .page import esc, html_page
 SECTIONS = (
     accuracy.env_tables,
     ladder.ladder_section,
+    gt_check.gt_check_section,
     physical.physical_section,
     accuracy.error_plot,
     accuracy.absolute_plot,
@@ -44,6 +45,9 @@ def header(data, ctx) -> str:
          f"Median |relative luminance error| {100 * np.nanmedian(np.abs(rels)):.2f}%, "
          f"max {100 * np.nanmax(np.abs(rels)):.2f}%. {n_res} of {len(cases)} errors are resolved by the GT "
          f"(|z| &gt; {Z_RESOLVED:g}, z = error / GT standard error); the rest are within GT noise.</p>"]
+    banner = gt_check.suspect_banner(data)
+    if banner is not None:
+        h.append(banner)
     if data.get("finished") is None:
         h.append("<p><b>This run did not finish; the report shows the cases done so far.</b></p>")
     return "\n".join(h)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 
+from ..analysis.gt_check import exact_check
 from ..analysis.noise import GT_NOISE_FACTOR, MIN_ERROR_TO_RESOLVE
 
 
@@ -26,8 +27,11 @@ def case_line(progress, done: int, total: int, rec: dict, elapsed: float) -> Non
         return
     err = rec["error"]
     eta = elapsed / done * (total - done)
-    z = next((s["z"] for s in rec.get("ladder", ()) if s["step"] == "exact"), None)
+    check = exact_check(rec)
+    z = None if check is None else check["z"]
     zs = f", exact-vs-GT z {z:+.1f}" if z is not None else ""
+    if check is not None and check["confirm_z"] is not None:
+        zs += f", independent GT z {check['confirm_z']:+.1f}" + (": GT SUSPECT" if rec.get("gt_suspect") else "")
     rel = "n/a" if err["rel"]["luminance"] is None else f"{100 * err['rel']['luminance']:+.2f}%"
     noise = "n/a" if err["gt_rel_stderr"] is None else f"{100 * err['gt_rel_stderr']:.2f}%"
     print(f"[{done}/{total}] {rec['material']} / {rec['envmap']} theta={rec['theta_deg']:g} "
@@ -64,3 +68,18 @@ def gt_noise_warning(chk: dict) -> None:
                 if chk["spp_needed"] else "")
         _warn(f"{chk['cases_below']} of {chk['cases']} errors are smaller than {GT_NOISE_FACTOR:g}x their GT noise "
               f"(errors above ~{100 * chk['resolved_above']:.2f}% are resolved){more}")
+
+
+def _names(labels: list, most: int = 5) -> str:
+    return "; ".join(labels[:most]) + (f"; and {len(labels) - most} more" if len(labels) > most else "")
+
+
+def gt_check_warnings(chk: dict) -> None:
+    """The GT-suspect cases and the cases whose lights vary across the GT's footprint, by name."""
+    if chk["suspect"]:
+        _warn(f"{len(chk['suspect'])} cases are GT-suspect: GT and the exact reference disagree beyond "
+              f"|z| = {chk['z_resolved']:g} in two independent renders, so their errors are not the shader's: "
+              f"{_names(chk['suspect'])}")
+    if chk["footprint_exceeded"]:
+        _warn(f"{len(chk['footprint_exceeded'])} cases: a light's radiance varies across the GT's footprint by "
+              f"more than {chk['footprint_tolerance']:g} x the GT noise: {_names(chk['footprint_exceeded'])}")

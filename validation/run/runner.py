@@ -15,11 +15,12 @@ import sys
 import time
 from pathlib import Path
 
+from ..analysis.gt_check import gt_check_summary
 from ..analysis.noise import gt_noise_check, images_noise
 from ..analysis.summary import accuracy
 from ..cases.angle import AngleCases
 from ..config import Suite
-from ..gt.scene import PATCH_HALF_SIZE
+from ..gt.scene import gt_settings
 from ..io.files import append_jsonl, file_digest, non_finite_paths, read_jsonl, source_digest, write_json
 from ..records.provenance import versions
 from ..records.results import SCHEMA_VERSION
@@ -63,11 +64,10 @@ class SuiteRunner:
         self.data = {
             "schema_version": SCHEMA_VERSION,
             "suite": {"name": suite.name, "file": str(suite.path), "spp": suite.spp, "gt_pixels": suite.gt_pixels,
-                      "ladder": suite.ladder, "physical": suite.physical},
+                      "ladder": suite.ladder, "cross_check": suite.cross_check, "physical": suite.physical},
             "versions": versions(),
             "settings": suite.settings.as_dict(),
-            "gt_settings": {"integrator": "direct", "pixels": suite.gt_pixels, "sampler": "independent",
-                            "patch_half_size": PATCH_HALF_SIZE, "bsdf": "decor_ggx"},
+            "gt_settings": gt_settings(suite.gt_pixels),
             "envmaps": self.angle.envmaps,
             "started": _now(),
             "finished": None,
@@ -193,10 +193,12 @@ class SuiteRunner:
                                 **self.angle.cost(self.suite.cases()[-1])}
         self.data["gt_noise"] = {"check": gt_noise_check(cases, self.suite.spp),
                                  "study": gt_noise_study(self.suite, self.gt_cache)}
+        self.data["gt_check"] = gt_check_summary(cases)
         if self.suite.pareto:
             from .sweep import pareto_on_run
             self.data["pareto"] = pareto_on_run(self.suite, cases, self.progress)
         _progress.gt_noise_warning(self.data["gt_noise"]["check"])
+        _progress.gt_check_warnings(self.data["gt_check"])
         self.data["finished"] = _now()
         bad = non_finite_paths(self.data)
         if bad:

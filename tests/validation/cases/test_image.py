@@ -10,7 +10,9 @@ from validation.cases.image import ImageCase
 from validation.gt import image_scene
 from validation.cases.harness import RealtimeHarness
 from validation.config import EnvmapSpec
-from validation.cases.views import View, eye_at, named_views
+from validation.cases.views import View, eye_at, flashlight, named_views
+from validation.gt.plugins import load
+from validation.gt.variant import mi
 from realtime_model.tone_mapping import luminance
 
 
@@ -135,3 +137,32 @@ def test_uniform_decor_image_agrees_with_the_angle_case(envmap_path, theta):
     assert float(luminance(rt[centre]).mean()) == pytest.approx(float(luminance(np.array(rt_angle.rgb))),
                                                                    rel=5e-3)
 
+
+
+@pytest.mark.parametrize("theta", [85.0, 87.0, 89.0])
+def test_image_gt_and_realtime_see_the_same_footprint_at_grazing_with_the_flashlight(write_exr, theta):
+    """Lit by the flashlight alone (no env map, so both sides are deterministic per ray), at 85-89 degrees the
+    GT image and the real-time image agree pixel by pixel to float32 accuracy: they share the sensor, so
+    each pixel of both averages the light over the same footprint on the table (elongated by 1/cos(theta)),
+    never a pixel-centre value against a footprint mean."""
+    path = write_exr(np.zeros((32, 64, 3), np.float32))
+    view = View("grazing_flashlight", eye_at(theta), flashlight(70.0, 0.45, phi_deg=-60.0))
+    case = ImageCase(_uniform_decor((0.45, 0.30, 0.18), 0.35, 0.0), EnvmapSpec("black", path), view)
+    r = case.render(Screen.table(1.2, 0.7), 24, 4, 3)
+    tex = image_scene.texture_dicts(r.decor, r.screen.size)
+    sides = {}
+    for name, integrator in (("gt", {"type": "direct"}), ("rt", {"type": "decor_rt"})):
+        d = image_scene.scene_dict(r, integrator, tex)
+        del d["emitter"]
+        scene = load(d)
+        if name == "rt":
+            pre = RealtimeHarness(P.RealtimeSettings().with_overrides({"dp.resolution": 64})).precomputed(
+                EnvmapSpec("black", path))
+            scene.integrator().attach(pre, {k: load(tex[k]) for k in image_scene.MODEL_TEXTURES}, r.lights)
+        sides[name] = luminance(np.array(mi.render(scene, spp=r.spp, seed=r.seed), np.float64)[..., :3])
+    gt, rt = sides["gt"], sides["rt"]
+    lit = gt > 1e-3 * gt.max()
+    assert lit.mean() > 0.3  # the spot covers much of the table
+    np.testing.assert_allclose(rt[lit], gt[lit], rtol=1e-3)
+    # the light changes across the picture by far more than that: a footprint mismatch would show
+    assert gt[lit].max() / gt[lit].min() > 2

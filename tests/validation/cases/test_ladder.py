@@ -9,7 +9,7 @@ import pytest
 from realtime_model import inverse_tone_mapping as itm, pipeline as P
 from validation.gt import scene as G
 from validation.analysis.ladder import marginal
-from validation.cases.ladder import ladder_steps
+from validation.cases.ladder import exact_reference, ladder_steps
 from validation.records.vocabulary import LADDER_STEPS as STEPS
 from validation.cases.harness import RealtimeHarness
 from validation.reference.quadrature import exact_irradiance_up
@@ -27,8 +27,9 @@ def _run(path, rgb, mat, theta, phi, settings=P.RealtimeSettings(), ldr=False):
     rt_ldr = h.shade(h.ldr_precomputed(EnvmapSpec("env", path))[0], mat, theta, phi) if ldr else None
     E = exact_irradiance_up(pre.env)
     diffuse_exact = (1 - mat.metallic) * np.asarray(mat.base_color) / math.pi * E
-    steps = ladder_steps(pre, EnvSampler.build(pre.env), mat, theta, phi, gt, diffuse_exact, rt, 1, rt_ldr)
-    return [st.to_json() for st in steps], rt
+    ex = exact_reference(EnvSampler.build(pre.env), mat, theta, phi, gt, diffuse_exact, (), 1)
+    steps = ladder_steps(pre, mat, theta, phi, gt, ex, rt, rt_ldr)
+    return [{**st.to_json(), **({"z": ex.z} if st.step == "exact" else {})} for st in steps], rt
 
 
 @pytest.mark.parametrize("theta", [0.0, 70.0])

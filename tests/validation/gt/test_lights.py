@@ -6,6 +6,7 @@ import numpy as np
 from validation.config import EnvmapSpec
 import pytest
 
+from validation.gt.plugins import load
 from validation.gt.variant import mi
 
 from realtime_model import lights, pipeline as P
@@ -15,7 +16,7 @@ from validation.gt import scene as G
 
 def _gt_with(emitter, mat, theta, phi):
     T = mi.ScalarTransform4f
-    scene = mi.load_dict({
+    scene = load({
         "type": "scene", "integrator": {"type": "direct"},
         "sensor": G.sensor_dict(theta, phi, 256, 16, seed=3),
         "light": emitter,
@@ -43,8 +44,9 @@ def test_point_light_matches_mitsuba(theta, phi):
     gt, se = _gt_with({"type": "point", "position": list(light.position),
                        "intensity": {"type": "rgb", "value": list(light.intensity)}}, MAT, theta, phi)
     rt = _rt(light, MAT, theta, phi)
-    # the patch is 0.02 wide: 1/r^2 and the BRDF vary across it by ~1e-3 (second order in the mean)
-    assert np.allclose(rt, gt, rtol=2e-3, atol=4 * se.max()), (rt, gt)
+    # the GT's footprint is a 4 um square: it sees the patch centre, as the model does (light alone:
+    # every ray's estimate is deterministic, so float32 is the only difference)
+    assert np.allclose(rt, gt, rtol=1e-4), (rt, gt)
 
 
 @pytest.mark.parametrize("offset_deg", [5.0, 17.0, 25.0])
@@ -58,7 +60,7 @@ def test_spot_falloff_matches_mitsuba(offset_deg):
                "intensity": {"type": "rgb", "value": list(light.intensity)}, "cutoff_angle": 20.0}
     gt, se = _gt_with(emitter, MAT, 30.0, 0.0)
     rt = _rt(light, MAT, 30.0, 0.0)
-    assert np.allclose(rt, gt, rtol=1e-2, atol=4 * se.max() + 1e-7), (offset_deg, rt, gt)
+    assert np.allclose(rt, gt, rtol=1e-4, atol=1e-7), (offset_deg, rt, gt)
     if offset_deg > 20.0:
         assert np.all(rt == 0.0)
 

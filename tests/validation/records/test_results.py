@@ -5,7 +5,7 @@ physical counterparts, a spot light, image cases, the Pareto sweep) must validat
 ``validation/records/results.schema.json``; every case, env-map and image record must come back
 unchanged through ``from_json``/``to_json``; :func:`validation.records.results.read_results` must
 refuse a misspelt or wrong-typed key with one line naming the file and the JSON path, read version-1
-files and refuse any other version.
+and version-2 files and refuse any other version.
 """
 import copy
 import dataclasses
@@ -17,9 +17,10 @@ from pathlib import Path
 import pytest
 
 from validation.io.errors import InputError
-from validation.records.angle import CaseRecord, EnvmapRecord, GTRecord, LadderStep, MaterialParams, RTRecord
+from validation.records.angle import (CaseRecord, EnvmapRecord, ExactRecord, GTRecord, LadderStep,
+                                      MaterialParams, RTRecord)
 from validation.records.image import ImageRecord
-from validation.records.results import ADDED_IN_2, SCHEMA_VERSION, read_results, results_schema, schema_error
+from validation.records.results import ADDED_IN, SCHEMA_VERSION, read_results, results_schema, schema_error
 from validation.records.vocabulary import LADDER_STEPS
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -56,7 +57,7 @@ def _refused(tmp_path, data) -> str:
 
 
 def test_a_run_validates_against_the_schema(run_dir, results):
-    assert results["schema_version"] == SCHEMA_VERSION == 2
+    assert results["schema_version"] == SCHEMA_VERSION == 3
     assert schema_error(results) is None
     assert read_results(run_dir / "results.json") == results
     # what the behaviour suite is there for is all in it
@@ -101,7 +102,8 @@ def test_the_schema_describes_the_typed_records():
     """Each typed record's fields are its $def's properties, and the schema knows the ladder's steps."""
     defs = results_schema()["$defs"]
     for cls, name in ((CaseRecord, "case"), (GTRecord, "gt"), (RTRecord, "rt"), (LadderStep, "ladder_step"),
-                      (MaterialParams, "material_params"), (EnvmapRecord, "envmap"), (ImageRecord, "image")):
+                      (ExactRecord, "exact"), (MaterialParams, "material_params"), (EnvmapRecord, "envmap"),
+                      (ImageRecord, "image")):
         fields = {f.name for f in dataclasses.fields(cls)}
         assert set(defs[name]["properties"]) == fields, name
         assert defs[name]["additionalProperties"] is False, name
@@ -142,7 +144,7 @@ def test_a_wrong_typed_value_is_refused_with_its_path(tmp_path, results, where, 
         d = d[k]
     d[where[-1]] = value
     msg = _refused(tmp_path, results)
-    assert f": {path}: " in msg and "schema version 2" in msg
+    assert f": {path}: " in msg and f"schema version {SCHEMA_VERSION}" in msg
 
 
 def test_the_whole_table_is_not_printed(tmp_path, results):
@@ -151,14 +153,28 @@ def test_the_whole_table_is_not_printed(tmp_path, results):
     assert "$.envmaps: " in msg and "is not of type 'array'" in msg and len(msg) < 400
 
 
+def _as_version_2(data: dict) -> dict:
+    """``data`` as schema version 2 wrote it: without the keys version 3 added, the exact reference's Monte
+    Carlo data in the ladder's exact step."""
+    v2 = copy.deepcopy(data)
+    v2["schema_version"] = 2
+    del v2["gt_check"], v2["suite"]["cross_check"], v2["gt_settings"]["footprint_m"], v2["gt_settings"]["camera"]
+    for c in v2["cases"]:
+        ex = c.pop("exact")
+        del c["gt_suspect"], ex["rgb"], ex["specular"]
+        c.pop("footprint", None)
+        next(s for s in c["ladder"] if s["step"] == "exact").update(ex)
+    return v2
+
+
 def _as_version_1(data: dict) -> dict:
-    """``data`` as schema version 1 wrote it: without the keys version 2 added."""
-    v1 = copy.deepcopy(data)
+    """``data`` as schema version 1 wrote it: without the keys versions 2 and 3 added."""
+    v1 = _as_version_2(data)
     v1["schema_version"] = 1
     for env in v1["envmaps"]:
         del env["thumbnail_png"]
     for im in v1["images"]:
-        for k in ADDED_IN_2["image_files"]:
+        for k in ADDED_IN[2]["image_files"]:
             del im["files"][k]
     for c in v1["cases"]:
         del c.get("physical", {})["fresnel_grazing"]
@@ -171,7 +187,7 @@ def test_a_version_1_file_is_read(tmp_path, results):
     p.write_text(json.dumps(v1))
     assert read_results(p) == v1
     for c in v1["cases"]:
-        assert CaseRecord.from_json(c).to_json() == c
+        assert CaseRecord.from_json(c).to_json() == {**c, "gt_suspect": False}
     for env in v1["envmaps"]:
         assert EnvmapRecord.from_json(env).to_json() == env
     # ... as version 1: the keys it lacks are required of version 2, a misspelt key is refused in both
@@ -186,7 +202,7 @@ def test_a_version_1_file_is_read(tmp_path, results):
 def test_other_versions_are_refused(tmp_path, results, version):
     results["schema_version"] = version
     msg = _refused(tmp_path, results)
-    assert f"schema_version {version!r}" in msg and "1 or 2" in msg
+    assert f"schema_version {version!r}" in msg and "1, 2 or 3" in msg
 
 
 def test_not_results_at_all(tmp_path):
@@ -226,3 +242,30 @@ def test_a_run_that_produced_nan_is_refused_as_such(tmp_path, results):
     msg = _refused(tmp_path, results)
     assert "produced 1 NaN or infinite values (first: cases[0].gt.luminance" in msg
     assert "$.cases[0].gt.luminance: None is not of type 'number'" in msg
+
+
+def test_a_version_2_file_is_read():
+    """``tests/fixtures/results_v2.json``, written before version 3 (the exact step's Monte Carlo data in the
+    ladder, no ``gt_suspect``), is read as it is and its records round-trip; as version 3 it is refused."""
+    p = ROOT / "tests" / "fixtures" / "results_v2.json"
+    v2 = read_results(p)
+    assert v2["schema_version"] == 2 and "gt_check" not in v2
+    for c in v2["cases"]:
+        assert CaseRecord.from_json(c).to_json() == {**c, "gt_suspect": False}
+    from validation.analysis.gt_check import exact_check
+    assert all(exact_check(c)["z"] is not None for c in v2["cases"])
+    v2["schema_version"] = 3
+    assert schema_error(v2) is not None
+
+
+def test_mc_data_belong_to_the_exact_record(results):
+    """Since version 3 the exact reference is the case's ``exact`` record; a ladder step holding Monte Carlo
+    data, or a case without ``gt_suspect``, is refused."""
+    c = results["cases"][0]
+    assert "exact" in c and c["gt_suspect"] is False and "stderr" not in c["ladder"][1]
+    bad = copy.deepcopy(results)
+    bad["cases"][0]["ladder"][1].update(stderr=[0.0, 0.0, 0.0], pairs=1, z=0.0)
+    assert schema_error(bad) is not None
+    bad = copy.deepcopy(results)
+    del bad["cases"][0]["gt_suspect"]
+    assert "'gt_suspect' is a required property" in schema_error(bad)

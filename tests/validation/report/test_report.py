@@ -126,3 +126,13 @@ def test_report_of_a_schema_version_1_file(tmp_path, capsys):
     html = out.read_text()
     assert "no thumbnail in these results" in html and "not in these results" in html
     assert "Model error: the material model against physics" in html and "approximation ladder" in html
+
+
+def test_report_of_a_schema_version_2_file(tmp_path):
+    """``tests/fixtures/results_v2.json`` was written before schema version 3: the exact reference's z is read
+    from its ladder, and the page says that its GT imaged a strip of the table, not the patch."""
+    out = tmp_path / "v2.html"
+    assert main(["report", str(ROOT / "tests" / "fixtures" / "results_v2.json"), "--out", str(out)]) == 0
+    html = out.read_text()
+    assert "The exact reference against GT: mean z" in html and "over 18 cases" in html
+    assert "imaged a strip of the table" in html and "GT-suspect cases</b>" not in html
