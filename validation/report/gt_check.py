@@ -28,8 +28,8 @@ def gt_check_section(data, ctx) -> str | None:
         h.append(f"<p>Every case with the ladder or <code>cross_check</code> has an exact reference at the patch "
                  f"centre: float64 quadrature of the diffuse term and of the punctual lights, MIS Monte Carlo of "
                  f"the specular term. {exact_z_text(data['cases'])}</p>")
-        h.append(f"<p>{len(chk['suspect'])} GT-suspect cases" + (f": {esc('; '.join(chk['suspect']))}."
-                                                                 if chk["suspect"] else ".") + "</p>")
+        h.append(f"<p><b>{len(chk['suspect'])} GT-suspect cases</b>" + (" (named above)." if chk["suspect"] else ".")
+                 + "</p>")
     else:
         h.append("<p>This run has no exact reference (ladder and <code>cross_check</code> off): its GT is "
                  "not checked.</p>")

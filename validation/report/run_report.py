@@ -35,16 +35,22 @@ SECTIONS = (
 
 
 def header(data, ctx) -> str:
-    """Title and summary: the size of the suite, the median and largest error, how many the GT resolves."""
+    """Title and summary: the size of the suite, the median and largest error, how many the GT resolves (over the
+    cases whose GT is not suspect)."""
     cases = data["cases"]
-    n_res = sum(1 for c in cases if c["error"]["z"] is not None and abs(c["error"]["z"]) > Z_RESOLVED)
-    rels = np.array([rel_error(c) for c in cases])
+    trusted = [c for c in cases if not c.get("gt_suspect")]
+    n_res = sum(1 for c in trusted if c["error"]["z"] is not None and abs(c["error"]["z"]) > Z_RESOLVED)
+    rels = np.abs([rel_error(c) for c in trusted])
+    rels = rels[np.isfinite(rels)]
+    errors = (f"Median |relative luminance error| {100 * np.median(rels):.2f}%, max {100 * rels.max():.2f}%."
+              if len(rels) else "No case has a defined error with a GT that is not suspect.")
+    left_out = (f" ({len(cases) - len(trusted)} GT-suspect cases left out of these figures)"
+                if len(trusted) < len(cases) else "")
     h = [f"<h1>decorval accuracy report: suite <code>{esc(data['suite']['name'])}</code></h1>",
          f"<p>{len(cases)} cases ({len(ctx.mats)} materials × {len(ctx.envs)} env maps × {len(ctx.thetas)} θ × "
          f"{len(ctx.phis)} φ), GT {data['suite']['spp']} spp × {data['suite']['gt_pixels']}² pixels. "
-         f"Median |relative luminance error| {100 * np.nanmedian(np.abs(rels)):.2f}%, "
-         f"max {100 * np.nanmax(np.abs(rels)):.2f}%. {n_res} of {len(cases)} errors are resolved by the GT "
-         f"(|z| &gt; {Z_RESOLVED:g}, z = error / GT standard error); the rest are within GT noise.</p>"]
+         f"{errors} {n_res} of {len(trusted)} errors are resolved by the GT "
+         f"(|z| &gt; {Z_RESOLVED:g}, z = error / GT standard error); the rest are within GT noise{left_out}.</p>"]
     banner = gt_check.suspect_banner(data)
     if banner is not None:
         h.append(banner)

@@ -135,4 +135,4 @@ def test_report_of_a_schema_version_2_file(tmp_path):
     assert main(["report", str(ROOT / "tests" / "fixtures" / "results_v2.json"), "--out", str(out)]) == 0
     html = out.read_text()
     assert "The exact reference against GT: mean z" in html and "over 18 cases" in html
-    assert "imaged a strip of the table" in html and "GT-suspect cases</b>" not in html
+    assert "imaged a strip of the table" in html and "class='warn'" not in html
