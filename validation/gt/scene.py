@@ -100,6 +100,9 @@ def sensor_dict(theta_deg: float, phi_deg: float, spp: int, pixels: int = GT_PIX
     origin = [CAMERA_DISTANCE * float(x) for x in d]
     up = [0.0, 0.0, 1.0] if theta_deg > 1.0 else [-math.cos(math.radians(phi_deg)), -math.sin(math.radians(phi_deg)), 0.0]
     a = PATCH_HALF_SIZE
+    # the film's lower edge is cos(theta) (D - a sin(theta)) above the table: keep it well above
+    if CAMERA_DISTANCE < 10.0 * a:
+        raise ValueError(f"GT camera {CAMERA_DISTANCE} m from the patch is too close for a footprint of half-side {a} m")
     return {
         "type": "orthographic",
         "near_clip": 0.01 * CAMERA_DISTANCE,

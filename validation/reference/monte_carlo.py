@@ -132,9 +132,10 @@ def specular_mc(sampler: EnvSampler, wo, base_color, roughness: float, metallic:
             w = dr.maximum(l.z, 0.0) / dr.maximum(p_env + p_b, 1e-30)
             total = total + dr.select(l.z > 0, L * f * w, 0.0)
         dr.eval(total)
-        t = np.stack([np.asarray(total[ch], np.float64) for ch in range(3)], -1)
-        s1 += t.sum(axis=0)
-        s2 += (t * t).sum(axis=0)
+        for ch in range(3):  # one contiguous channel at a time: a strided (k, 3) reduction is several times slower
+            t = np.asarray(total[ch], np.float64)
+            s1[ch] += t.sum()
+            s2[ch] += t @ t
         done += k
         batch += 1
     mean = s1 / done

@@ -40,6 +40,9 @@ LIGHTS = {
     "spot_above_0.6m": SpotLight((0.05, 0.0, 0.6), (0.0, 0.0, 0.0), (1.5, 1.4, 1.2), 25.0, 18.0),
     "spot_beside_0.35m": SpotLight((0.3, -0.15, 0.1), (0.0, 0.0, 0.0), (0.6, 0.6, 0.6), 30.0, None),
     "spot_grazing_1m": SpotLight((0.97, 0.0, 0.25), (0.0, 0.0, 0.0), (8.0, 7.5, 7.0), 20.0, 12.0),
+    # aimed 20 degrees off the patch: it sits half-way down the falloff's linear ramp (15 to 25 degrees)
+    "spot_ramp_0.5m": SpotLight((0.0, 0.0, 0.5), (0.5 * math.tan(math.radians(20.0)), 0.0, 0.0), (3.0, 3.0, 3.0),
+                                25.0, 15.0),
 }
 MATERIALS = {
     "satin_oak": P.Material("satin_oak", (0.45, 0.30, 0.18), 0.45, 0.0),
@@ -79,7 +82,7 @@ def test_film_footprint_is_the_patch_at_every_theta(theta, phi):
 
 @pytest.mark.parametrize("theta", THETAS)
 @pytest.mark.parametrize("light", ["point_above_0.2m", "point_beside_0.45m", "spot_beside_0.35m",
-                                   "spot_grazing_1m"])
+                                   "spot_grazing_1m", "spot_ramp_0.5m"])
 @pytest.mark.parametrize("mat", sorted(MATERIALS))
 def test_lights_alone_gt_is_the_patch_centre_value(theta, light, mat):
     m, L = MATERIALS[mat], LIGHTS[light]
@@ -97,6 +100,7 @@ def test_the_strip_of_an_unscaled_film_is_what_the_scaling_fixes(monkeypatch):
     wo = P.view_direction(89.0, 0.0)
     ref = lights_radiance_float64((L,), wo, m.base_color, m.roughness, m.metallic)
     monkeypatch.setattr(G, "PATCH_HALF_SIZE", 0.01)
+    monkeypatch.setattr(G, "CAMERA_DISTANCE", 4.0)
     real = G.sensor_dict
 
     def unscaled(theta_deg, phi_deg, spp, pixels=G.GT_PIXELS, seed=0):
@@ -112,13 +116,28 @@ def test_the_strip_of_an_unscaled_film_is_what_the_scaling_fixes(monkeypatch):
     assert abs(float(luminance(gt)) / float(luminance(ref)) - 1) > 0.02
 
 
-def test_footprint_stats_see_what_the_film_sees():
-    """The footprint's mean of a light (Gauss-Legendre) is what a film 500x larger than the real one renders."""
-    m, L = MATERIALS["satin_oak"], LIGHTS["point_above_0.2m"]
-    half = 0.02
-    st = footprint_light_stats((L,), P.view_direction(60.0, 30.0), m.base_color, m.roughness, m.metallic, half, 30.0)
-    assert float(luminance(st["mean"])) < float(luminance(st["centre"]))  # a peak under the light
-    assert st["spread_luminance"] > 0.01 * float(luminance(st["centre"]))
+def test_the_ramp_spot_is_in_its_ramp():
+    from validation.reference.lights import spot_falloff_float64
+    L = LIGHTS["spot_ramp_0.5m"]
+    axis = np.subtract(L.target, L.position)
+    cos = -np.asarray(L.position) @ axis / (np.linalg.norm(L.position) * np.linalg.norm(axis))
+    assert spot_falloff_float64(cos, L.cutoff_angle, L.beam_width) == pytest.approx(0.5, abs=1e-9)
+
+
+@pytest.mark.parametrize("theta,phi", [(60.0, 30.0), (85.0, 200.0)])
+def test_footprint_stats_see_what_the_film_sees(monkeypatch, theta, phi):
+    """The footprint's mean of a light (Gauss-Legendre over the square) is what the film renders when the
+    footprint is made 5,000x larger (2 cm), where the light varies across it by tens of percent."""
+    m, L = MATERIALS["satin_oak"], LIGHTS["point_beside_0.45m"]
+    half = 0.01
+    st = footprint_light_stats((L,), P.view_direction(theta, phi), m.base_color, m.roughness, m.metallic, half, phi)
+    assert st["spread_luminance"] > 0.05 * float(luminance(st["centre"]))
+    monkeypatch.setattr(G, "PATCH_HALF_SIZE", half)
+    monkeypatch.setattr(G, "CAMERA_DISTANCE", 1.0)
+    gt = _lights_only(L, m, theta, phi, spp=16, pixels=64)
+    # the film's 64 x 64 pixel means against the quadrature's mean: equal to the pixels' midpoint-rule error
+    np.testing.assert_allclose(gt, st["mean"], rtol=2e-3)
+    assert abs(float(luminance(st["mean"])) / float(luminance(st["centre"])) - 1) > 5e-4
 
 
 @pytest.fixture(scope="module")
@@ -185,5 +204,5 @@ def test_gt_with_lights_is_the_patch_centre_at_grazing(small_map, mat):
 
 @pytest.mark.nightly
 def test_gt_with_lights_is_the_patch_centre_full_grid(small_map):
-    """The acceptance grid: 6 lights x 2 materials x 6 view zeniths."""
+    """The acceptance grid: 7 lights x 2 materials x 6 view zeniths."""
     _check_grid(small_map, sorted(MATERIALS), sorted(LIGHTS), THETAS)
