@@ -11,7 +11,9 @@ schema version 3, whose GT is meant to differ: its footprint on the table is a s
 theta instead of a strip 1/cos(theta) long (the suite's flashlight cases at 85 degrees moved by up to
 0.55 %, the others by 0.03 % or less, the image cases not at all), and the exact reference has its own
 record, with the punctual lights in float64 and fewer Monte Carlo pairs where the GT noise allows; then
-once more when the Monte Carlo reference summed its channels one at a time (changes below 5e-13).
+once more when the Monte Carlo reference summed its channels one at a time (changes below 5e-13), and
+when the footprint was halved and outliers got their second check with 4x the samples (GT changes
+below 7e-7).
 """
 import json
 import subprocess

@@ -6,10 +6,11 @@ of the diffuse term and of the punctual lights, MIS Monte Carlo of the specular 
 
 .. math:: z = \frac{Y_{exact} - \hat Y_{gt}}{\sqrt{\sigma_{exact}^2 + \sigma_{gt}^2}}.
 
-Among hundreds of cases a few :math:`|z| > 3` come from noise alone (0.27 % each); those are
-re-rendered with an independent seed. A case whose re-render is beyond :math:`|z| = 3` as well is
+Among hundreds of cases a few :math:`|z| > 3` come from noise alone (0.27 % each); those are checked
+again independently (:meth:`validation.cases.angle.AngleCases.confirmation`: new GT and Monte Carlo
+seeds, 4x the GT samples). A case whose second check is beyond :math:`|z| = 3` as well is
 *GT-suspect* (:func:`is_suspect`): the GT or the reference is wrong there, not the shader, and its
-error must not be read as the shader's. Noise alone makes one case suspect in about 140,000.
+error must not be read as the shader's. Gaussian noise alone makes one case suspect in about 140,000.
 """
 from __future__ import annotations
 
@@ -43,14 +44,14 @@ def exact_check(case: dict) -> dict | None:
 
 
 def is_suspect(z: float | None, confirm_z: float | None) -> bool:
-    """Whether both the first GT and its independent re-render disagree with the exact reference beyond
+    """Whether both the first check and its independent second one find GT and exact reference apart beyond
     :data:`~validation.analysis.scoring.Z_RESOLVED`."""
     return (z is not None and abs(z) > Z_RESOLVED and confirm_z is not None and abs(confirm_z) > Z_RESOLVED)
 
 
 def gt_check_summary(cases: list) -> dict:
     """Over a run's cases: how many have an exact reference, the distribution of their z (mean, standard
-    deviation, max \\|z\\|), how many were beyond \\|z\\| = 3 before the re-render, the GT-suspect cases and
+    deviation, max \\|z\\|), how many were beyond \\|z\\| = 3 in the first check, the GT-suspect cases and
     the cases whose lights vary across the GT's footprint by more than its tolerance (their labels)."""
     checks = [(c, exact_check(c)) for c in cases]
     zs = np.array([ch["z"] for _, ch in checks if ch is not None and ch["z"] is not None], float)

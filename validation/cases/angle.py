@@ -37,8 +37,11 @@ from ..reference.quadrature import exact_irradiance_up
 from .harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx
 from .image import envmap_thumbnail_png
 from .views import light_json
-from .ladder import exact_reference, ladder_steps
+from .ladder import MC_MAX_PAIRS, exact_reference, ladder_steps
 
+#: The independent second check of an outlier (:meth:`AngleCases.confirmation`) has this many times the GT
+#: samples (and Monte Carlo pairs) of the first.
+CONFIRM_SPP_FACTOR = 4
 #: View zeniths of the report's Fresnel table (Schlick against exact, per material).
 GRAZING_THETAS = (80.0, 85.0, 89.0, 89.9)
 
@@ -132,7 +135,7 @@ class AngleCases:
         env = case.envmap
         ex = exact_reference(self._samplers[env.name], case.material, case.theta_deg, case.phi_deg, gt,
                              diffuse_exact, env.lights, seed)
-        confirm = self.confirmation(case, ex.rgb, ex.stderr, ex.z)
+        confirm = self.confirmation(case, diffuse_exact) if ex.z is not None and abs(ex.z) > Z_RESOLVED else None
         return ex if confirm is None else dataclasses.replace(ex, confirm=confirm)
 
     def footprint(self, case: Case, gt) -> dict:
@@ -183,21 +186,28 @@ class AngleCases:
                                                        m.base_color, m.metallic, spec.ior, eta, k)
         return rec
 
-    def confirmation(self, case: Case, rgb, stderr, z) -> dict | None:
-        """Re-render the GT of a case whose exact step is beyond Z_RESOLVED, with an independent seed.
+    def confirmation(self, case: Case, diffuse_exact) -> dict:
+        """The check of a case whose exact reference is beyond Z_RESOLVED, done again independently: a GT with
+        its own seed and :data:`CONFIRM_SPP_FACTOR` times the samples, against an exact reference with its
+        own Monte Carlo seed.
 
         Among hundreds of cases a few |z| > 3 are expected from noise alone (0.27 % each); a convention
-        or estimator bug shows up again in an independent render, noise does not. The second render
-        is recorded beside the first (``exact.confirm``), never in its place; None when not needed. A
-        case whose re-render is an outlier too is GT-suspect (:func:`validation.analysis.gt_check.is_suspect`).
+        or estimator bug shows up again in an independent check, noise does not. Both sides are drawn
+        again, so that an outlier of either first estimate cannot carry over; and with more samples, as
+        the heavy tails of small, very bright lights (a street lamp at night) make a render's standard
+        error itself noisy and skewed (fewer rare hits than average: a low mean *and* a small error),
+        which more samples even out while a bias stays. The check is recorded beside the first
+        (``exact.confirm``), never in its place. A case whose second check is an outlier too is
+        GT-suspect (:func:`validation.analysis.gt_check.is_suspect`).
         """
-        if z is None or abs(z) <= Z_RESOLVED:
-            return None
+        env = case.envmap
         seed = case_seed("confirm", self.suite.name, *case.key)
-        g, _ = render_cached(self.gt_cache, gt_request(self.suite, case, seed))
-        se = float(luminance(stderr))
-        return {"seed": seed, "gt_luminance": g.luminance, "gt_stderr_luminance": g.stderr_luminance,
-                "z": (float(luminance(rgb)) - g.luminance) / float(np.hypot(se, g.stderr_luminance))}
+        g, _ = render_cached(self.gt_cache, gt_request(self.suite, case, seed, spp=CONFIRM_SPP_FACTOR * self.suite.spp))
+        ex = exact_reference(self._samplers[env.name], case.material, case.theta_deg, case.phi_deg, g, diffuse_exact,
+                             env.lights, seed, max_pairs=CONFIRM_SPP_FACTOR * MC_MAX_PAIRS)
+        return {"seed": seed, "spp": int(g.spp), "gt_luminance": g.luminance, "gt_stderr_luminance": g.stderr_luminance,
+                "exact_luminance": float(luminance(ex.rgb)), "exact_stderr_luminance": float(luminance(ex.stderr)),
+                "pairs": ex.pairs, "z": ex.z}
 
     def cost(self, case: Case) -> dict:
         """The measured cost of the real-time model on a case's env map: precompute and shading 1 Mpx (ms)."""

@@ -50,34 +50,35 @@ def _rgb(v) -> np.ndarray:
     return np.array([float(np.asarray(v[k])[0]) for k in range(3)])
 
 
-def exact_specular(sampler: EnvSampler, wo, material: _pipe.Material, gt_stderr_luminance: float, seed: int):
+def exact_specular(sampler: EnvSampler, wo, material: _pipe.Material, gt_stderr_luminance: float, seed: int,
+                   max_pairs: int = MC_MAX_PAIRS):
     """MIS Monte Carlo specular with noise below :data:`MC_NOISE_FRACTION` of the GT's (within the bounds).
 
     A first estimate with :data:`MC_MIN_PAIRS` pairs gives the noise per pair; if it is not enough,
     one more estimate is made with the pairs it says are needed (whole batches, at most
-    :data:`MC_MAX_PAIRS`), with its own random numbers."""
+    ``max_pairs``), with its own random numbers."""
     pairs = MC_MIN_PAIRS
     mean, se = specular_mc(sampler, wo, material.base_color, material.roughness, material.metallic, pairs, seed)
     target = MC_NOISE_FRACTION * gt_stderr_luminance
     se_y = float(luminance(se))
     if se_y <= target:
         return mean, se, pairs
-    need = pairs * (se_y / target) ** 2 if target > 0 else MC_MAX_PAIRS
-    pairs = int(min(MC_MAX_PAIRS, max(2 * MC_MIN_PAIRS, math.ceil(need / MC_MIN_PAIRS) * MC_MIN_PAIRS)))
+    need = pairs * (se_y / target) ** 2 if target > 0 else max_pairs
+    pairs = int(min(max_pairs, max(2 * MC_MIN_PAIRS, math.ceil(need / MC_MIN_PAIRS) * MC_MIN_PAIRS)))
     mean, se = specular_mc(sampler, wo, material.base_color, material.roughness, material.metallic, pairs,
                            seed + 7919)
     return mean, se, pairs
 
 
 def exact_reference(sampler: EnvSampler, material: _pipe.Material, theta_deg: float, phi_deg: float, gt,
-                    diffuse_exact, lights=(), seed: int = 0) -> ExactRecord:
+                    diffuse_exact, lights=(), seed: int = 0, max_pairs: int = MC_MAX_PAIRS) -> ExactRecord:
     """The exact value of a case at the patch centre and its z against the GT (module docstring's ``exact``).
 
     ``diffuse_exact``: the exact diffuse term (RGB); ``lights``: the env map's punctual lights, added
-    by their float64 reference. ``confirm`` is left to the caller, who can re-render the GT.
+    by their float64 reference. ``confirm`` is left to the caller, who can render the GT again.
     """
     wo = _pipe.view_direction(theta_deg, phi_deg)
-    spec, spec_se, pairs = exact_specular(sampler, wo, material, gt.stderr_luminance, seed)
+    spec, spec_se, pairs = exact_specular(sampler, wo, material, gt.stderr_luminance, seed, max_pairs)
     rgb = (np.asarray(diffuse_exact, float) + spec
            + lights_radiance_float64(lights, wo, material.base_color, material.roughness, material.metallic))
     # luminance of the channel errors: an upper bound of the luminance's error (triangle inequality)

@@ -53,13 +53,13 @@ from .variant import mi
 
 #: Film side of a GT render, in pixels: P = GT_PIXELS**2 independent estimates.
 GT_PIXELS = 32
-#: Half-side of the GT's square footprint on the table, in metres (the plane is 20 x 20 m): 2 um, so that a
-#: light 0.2 m away changes the radiance of a matte finish across it by ~6e-5 of its value (max - min), and
-#: the footprint's mean differs from the centre value by ~1e-10 (module docstring).
-PATCH_HALF_SIZE = 2e-6
+#: Half-side of the GT's square footprint on the table, in metres (the plane is 20 x 20 m): 1 um, so that a
+#: light 0.2 m away changes the radiance of a matte finish across it by ~3e-5 of its value (max - min), and
+#: the footprint's mean differs from the centre value by ~1e-11 (module docstring).
+PATCH_HALF_SIZE = 1e-6
 #: Distance of the GT camera from the patch centre along the view, in metres: float32 ray origins are then
-#: resolved to ~1e-9 m across the view, ~5e-7 m on the table at 89.9 degrees (x 1/cos theta).
-CAMERA_DISTANCE = 0.01
+#: resolved to ~5e-10 m across the view, ~3e-7 m on the table at 89.9 degrees (x 1/cos theta).
+CAMERA_DISTANCE = 0.005
 
 
 _BITMAPS: dict = {}

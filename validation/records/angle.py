@@ -83,7 +83,8 @@ class ExactRecord:
 
     ``rgb``: exact diffuse + exact punctual lights + the Monte Carlo ``specular``, whose standard error
     ``stderr`` comes from ``pairs`` sample pairs; ``z``: (Y_exact - Y_gt) over the two standard errors
-    combined; ``confirm``: the independent GT re-render of a case whose z was an outlier
+    combined; ``confirm``: the independent second check (new GT and Monte Carlo seeds, more samples) of a
+    case whose z was an outlier
     (:meth:`validation.cases.angle.AngleCases.confirmation`), None when it was not needed.
     """
 
@@ -166,8 +167,8 @@ class CaseRecord:
     (:func:`validation.analysis.scoring.error_record` and the parts :mod:`validation.cases.angle`
     adds); ``physical`` the physical counterpart (suites with ``physical``); ``ladder`` the
     approximation ladder (suites with ``ladder``); ``exact`` the exact reference and its check of the
-    GT (suites with the ladder or ``cross_check``); ``gt_suspect`` whether that check failed twice, with
-    independent GT seeds (:func:`validation.analysis.gt_check.is_suspect`); ``footprint`` what the
+    GT (suites with the ladder or ``cross_check``); ``gt_suspect`` whether that check failed twice,
+    independently (:func:`validation.analysis.gt_check.is_suspect`); ``footprint`` what the
     env map's lights do across the GT's footprint (cases with lights:
     :meth:`validation.cases.angle.AngleCases.footprint`). The optional ones are left out when None.
     """

@@ -31,13 +31,13 @@ def confirm_text(ex) -> str:
     if not any(abs(z) > Z_RESOLVED for z in zs):
         return ""
     rows = "; ".join(f"{esc(c['material'])} / {esc(c['envmap'])} θ={c['theta_deg']:g}° "
-                     f"φ={c['phi_deg']:g}°: z = {ch['z']:+.2f}, independent GT z = "
+                     f"φ={c['phi_deg']:g}°: z = {ch['z']:+.2f}, independent check z = "
                      + (f"{ch['confirm_z']:+.2f}" if ch["confirm_z"] is not None else "n/a")
                      + (" <b>(GT-suspect)</b>" if c.get("gt_suspect") else "")
                      for c, ch in ex if abs(ch["z"]) > Z_RESOLVED)
     return (f" Noise alone puts {0.0027 * len(zs):.1f} of {len(zs)} cases beyond |z| = 3 on average, and the "
             f"largest |z| below {max_abs_z_of_noise(len(zs)):.2f} with 95 % probability. Cases beyond 3, "
-            f"re-rendered with an independent GT seed (a bias would persist): {rows}.")
+            f"checked again with new GT and Monte Carlo seeds and 4× the GT samples (a bias would persist): {rows}.")
 
 
 def exact_z_text(cases) -> str:

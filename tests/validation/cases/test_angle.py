@@ -1,30 +1,27 @@
-"""Angle cases: the independent re-render of exact-vs-GT outliers."""
+"""Angle cases: the independent second check of exact-vs-GT outliers."""
+import math
 
 import numpy as np
 
-from validation.cases.angle import AngleCases
+from realtime_model.tone_mapping import luminance
+from validation.cases.angle import CONFIRM_SPP_FACTOR, AngleCases
 from validation.config import load_suite
 
 
-
-def test_outliers_of_the_exact_step_get_an_independent_gt(tmp_path, suite_toml):
+def test_outliers_get_an_independent_check_with_more_samples(tmp_path, suite_toml):
+    """The second check draws both sides again: a GT with its own seed and 4x the samples, and an exact
+    reference with its own Monte Carlo seed; for a case without bias it agrees (a biased GT is the subject
+    of tests/validation/run/test_gt_suspect.py)."""
     p = tmp_path / "s.toml"
     p.write_text(suite_toml("interior", name="confirm", spp=64, theta=(30,), top="ladder = false"))
     suite = load_suite(p)
     runner = AngleCases(suite)
     case = suite.cases()[0]
-    gt = runner.record(case)["gt"]
-    se_y = gt["stderr_luminance"]
-    y = gt["luminance"]
-    rgb = np.asarray(gt["rgb"])
-
-    def confirm(scale, z):
-        """The independent GT's verdict on an exact step of ``scale`` times the GT with the given z."""
-        return runner.confirmation(case, list(rgb * scale), [0.0, 0.0, 0.0], z)
-
-    assert confirm(1.0, 2.5) is None  # within 3: nothing to confirm
-    # a true bias of 20 sigma shows up again in an independent render ...
-    c = confirm(1.0 + 20 * se_y / y, 20.0)
-    assert c["seed"] != gt["seed"] and abs(c["z"]) > 10
-    # ... an outlier of noise does not: the value equals the first GT, the second GT is independent
-    assert abs(confirm(1.0, 3.4)["z"]) < 5
+    rec = runner.record(case)
+    gt, ex = rec["gt"], rec["exact"]
+    c = runner.confirmation(case, rec["reference"]["diffuse_rgb"])
+    assert c["seed"] != gt["seed"] and c["spp"] == CONFIRM_SPP_FACTOR * gt["spp"]
+    # 4x the samples: half the standard error
+    assert math.isclose(c["gt_stderr_luminance"], gt["stderr_luminance"] / 2, rel_tol=0.25)
+    assert c["exact_luminance"] != float(luminance(ex["rgb"]))  # its own Monte Carlo estimate
+    assert abs(c["z"]) < 4 and np.isfinite(c["z"])

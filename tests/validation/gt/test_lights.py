@@ -44,7 +44,7 @@ def test_point_light_matches_mitsuba(theta, phi):
     gt, se = _gt_with({"type": "point", "position": list(light.position),
                        "intensity": {"type": "rgb", "value": list(light.intensity)}}, MAT, theta, phi)
     rt = _rt(light, MAT, theta, phi)
-    # the GT's footprint is a 4 um square: it sees the patch centre, as the model does (light alone:
+    # the GT's footprint is a 2 um square: it sees the patch centre, as the model does (light alone:
     # every ray's estimate is deterministic, so float32 is the only difference)
     assert np.allclose(rt, gt, rtol=1e-4), (rt, gt)
 
