@@ -23,7 +23,7 @@ def gt_check_section(data, ctx) -> str | None:
     gs = data.get("gt_settings", {})
     if not chk["cases"] and "footprint_m" not in gs:
         return None
-    h = ["<h2>Is the GT right? Exact reference against GT</h2>"]
+    h = ["<h2 id='gt-check'>Is the GT right? Exact reference against GT</h2>"]
     if chk["cases"]:
         h.append(f"<p>Every case with the ladder or <code>cross_check</code> has an exact reference at the patch "
                  f"centre: float64 quadrature of the diffuse term and of the punctual lights, MIS Monte Carlo of "

@@ -56,8 +56,8 @@ def _intro(cases) -> list:
     return ["<h2>Where the error comes from: the approximation ladder</h2>",
             f"<p>Each step adds one approximation, from GT through an exact reference (MIS Monte Carlo from the "
             f"equirect map + exact diffuse + exact punctual lights) to the full real-time model; a step's "
-            f"<i>marginal</i> error is the change of the relative luminance error it causes. "
-            f"{exact_z_text(cases)}</p>",
+            f"<i>marginal</i> error is the change of the relative luminance error it causes. How the exact "
+            f"reference agrees with GT is in <a href='#gt-check'>Is the GT right?</a> below.</p>",
             "<p class='small'>Cell: mean marginal error over env maps and φ, and in brackets its share of the summed "
             "|marginal| errors of the shader's approximations (the exact step and the LDR capture excluded; the "
             "capture has its own table below).</p>"]
