@@ -53,7 +53,7 @@ def main(args) -> int:
         if step == "exact":
             extra = f"  z vs GT {ex['z']:+.2f}" if ex["z"] is not None else ""
             if "confirm" in ex:
-                extra += f", independent GT z {ex['confirm']['z']:+.2f}"
+                extra += f", independent check z {ex['confirm']['z']:+.2f}"
             if rec["gt_suspect"]:
                 extra += "  GT-SUSPECT: GT and the exact reference disagree beyond noise"
         cause = f"  {100 * d[step]:+8.2f}%  {LADDER_CAUSES[step]}" if step in d else ""

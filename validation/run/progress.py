@@ -31,7 +31,7 @@ def case_line(progress, done: int, total: int, rec: dict, elapsed: float) -> Non
     z = None if check is None else check["z"]
     zs = f", exact-vs-GT z {z:+.1f}" if z is not None else ""
     if check is not None and check["confirm_z"] is not None:
-        zs += f", independent GT z {check['confirm_z']:+.1f}" + (": GT SUSPECT" if rec.get("gt_suspect") else "")
+        zs += f", independent check z {check['confirm_z']:+.1f}" + (": GT SUSPECT" if rec.get("gt_suspect") else "")
     rel = "n/a" if err["rel"]["luminance"] is None else f"{100 * err['rel']['luminance']:+.2f}%"
     noise = "n/a" if err["gt_rel_stderr"] is None else f"{100 * err['gt_rel_stderr']:.2f}%"
     print(f"[{done}/{total}] {rec['material']} / {rec['envmap']} theta={rec['theta_deg']:g} "
