@@ -22,7 +22,7 @@ CELL_LEGEND = (
     "display-referred difference over φ in 8-bit sRGB code values after the same tone mapping of GT and "
     "real-time values (below 0.5 an 8-bit display shows the same colour; settings <code>display.*</code>). "
     "Colour: |mean error| from green (0%) to red (≥10%); grey and hatched: a cell with a GT-suspect case "
-    "(GT and exact reference disagree beyond noise in two independent renders), whose error is not the "
+    "(GT and exact reference disagree beyond noise in two independent checks), whose error is not the "
     "shader's until the GT is fixed.</p>")
 #: Background of a cell holding a GT-suspect case: neutral and hatched, never an error colour.
 SUSPECT_STYLE = "background:repeating-linear-gradient(45deg,#d8d8d8 0 6px,#c4c4c4 6px 12px)"

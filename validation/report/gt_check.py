@@ -13,7 +13,7 @@ def suspect_banner(data) -> str | None:
     if not suspect:
         return None
     return (f"<p class='warn'><b>{len(suspect)} GT-suspect cases</b>: GT and the exact reference disagree "
-            f"beyond noise in two independent GT renders, so their errors are not the shader's (hatched grey in "
+            f"beyond noise in two independent checks, so their errors are not the shader's (hatched grey in "
             f"the tables below): {esc('; '.join(suspect))}.</p>")
 
 

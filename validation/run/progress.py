@@ -78,7 +78,7 @@ def gt_check_warnings(chk: dict) -> None:
     """The GT-suspect cases and the cases whose lights vary across the GT's footprint, by name."""
     if chk["suspect"]:
         _warn(f"{len(chk['suspect'])} cases are GT-suspect: GT and the exact reference disagree beyond "
-              f"|z| = {chk['z_resolved']:g} in two independent renders, so their errors are not the shader's: "
+              f"|z| = {chk['z_resolved']:g} in two independent checks, so their errors are not the shader's: "
               f"{_names(chk['suspect'])}")
     if chk["footprint_exceeded"]:
         _warn(f"{len(chk['footprint_exceeded'])} cases: a light's radiance varies across the GT's footprint by "
