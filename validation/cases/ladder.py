@@ -55,8 +55,8 @@ def exact_specular(sampler: EnvSampler, wo, material: _pipe.Material, gt_stderr_
     """MIS Monte Carlo specular with noise below :data:`MC_NOISE_FRACTION` of the GT's (within the bounds).
 
     A first estimate with :data:`MC_MIN_PAIRS` pairs gives the noise per pair; if it is not enough,
-    one more estimate is made with the pairs it says are needed (whole batches, at most
-    ``max_pairs``), with its own random numbers."""
+    one more estimate is made with the pairs it says are needed (a multiple of :data:`MC_MIN_PAIRS`, at
+    most ``max_pairs``), with its own random numbers."""
     pairs = MC_MIN_PAIRS
     mean, se = specular_mc(sampler, wo, material.base_color, material.roughness, material.metallic, pairs, seed)
     target = MC_NOISE_FRACTION * gt_stderr_luminance

@@ -2,9 +2,45 @@
 footprint on the table with what the lights do across it."""
 from __future__ import annotations
 
-from ..analysis.gt_check import gt_check_summary
-from .ladder import exact_z_text
+import numpy as np
+
+from ..analysis.gt_check import exact_check, gt_check_summary
+from ..analysis.noise import max_abs_z_of_noise
+from ..analysis.scoring import Z_RESOLVED
 from .page import esc
+
+
+def _exact_checks(cases) -> list:
+    """(case, its check of the GT: :func:`validation.analysis.gt_check.exact_check`) for every case with a z."""
+    return [(c, ch) for c in cases for ch in (exact_check(c),) if ch is not None and ch["z"] is not None]
+
+
+def confirm_text(ex) -> str:
+    """What noise alone explains of the exact reference's |z| > 3, and the independent second checks of those
+    cases; ``ex`` as :func:`_exact_checks` gives it."""
+    zs = [ch["z"] for _, ch in ex]
+    if not any(abs(z) > Z_RESOLVED for z in zs):
+        return ""
+    rows = "; ".join(f"{esc(c['material'])} / {esc(c['envmap'])} θ={c['theta_deg']:g}° "
+                     f"φ={c['phi_deg']:g}°: z = {ch['z']:+.2f}, independent check z = "
+                     + (f"{ch['confirm_z']:+.2f}" if ch["confirm_z"] is not None else "n/a")
+                     + (" <b>(GT-suspect)</b>" if c.get("gt_suspect") else "")
+                     for c, ch in ex if abs(ch["z"]) > Z_RESOLVED)
+    return (f" Noise alone puts {0.0027 * len(zs):.1f} of {len(zs)} cases beyond |z| = 3 on average, and the "
+            f"largest |z| below {max_abs_z_of_noise(len(zs)):.2f} with 95 % probability. Cases beyond 3, "
+            f"checked again with new GT and Monte Carlo seeds and 4× the GT samples (a bias would persist): {rows}.")
+
+
+def exact_z_text(cases) -> str:
+    """One sentence on how the exact reference agrees with GT over ``cases`` (empty when none has one)."""
+    ex = _exact_checks(cases)
+    zs = [ch["z"] for _, ch in ex]
+    if not zs:
+        return ""
+    n3 = sum(abs(z) > Z_RESOLVED for z in zs)
+    return (f"The exact reference against GT: mean z {np.mean(zs):+.2f}, spread (standard deviation) "
+            f"{np.std(zs, ddof=1) if len(zs) > 1 else 0.0:.2f}, max |z| = {max(np.abs(zs)):.2f} over {len(zs)} "
+            f"cases, {n3} with |z| &gt; 3 (z = difference / combined standard error).{confirm_text(ex)}")
 
 
 def suspect_banner(data) -> str | None:
