@@ -13,7 +13,8 @@ theta instead of a strip 1/cos(theta) long (the suite's flashlight cases at 85 d
 record, with the punctual lights in float64 and fewer Monte Carlo pairs where the GT noise allows; then
 once more when the Monte Carlo reference summed its channels one at a time (changes below 5e-13), and
 when the footprint was halved and outliers got their second check with 4x the samples (GT changes
-below 7e-7).
+below 7e-7); and when each Monte Carlo pair got a PCG32 stream of its own (new random numbers: the
+exact reference's values and z moved within their noise, nothing else).
 """
 import json
 import subprocess

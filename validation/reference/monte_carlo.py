@@ -103,9 +103,38 @@ class EnvSampler:
         return dr.select(d.z > 0, p, 0.0)
 
 
+def _splitmix64(*words: int) -> int:
+    """A 64-bit hash of non-negative integers (SplitMix64's finaliser, Steele et al. 2014)."""
+    x = 0x9E3779B97F4A7C15
+    for w in words:
+        x = (x ^ (int(w) & 0xFFFFFFFFFFFFFFFF)) * 0xBF58476D1CE4E5B9 & 0xFFFFFFFFFFFFFFFF
+        x = (x ^ (x >> 27)) * 0x94D049BB133111EB & 0xFFFFFFFFFFFFFFFF
+        x ^= x >> 31
+    return x
+
+
+def stream_base(seed: int) -> int:
+    """First PCG32 stream (increment) of an estimate with ``seed``: pair ``k`` draws from stream base + k.
+
+    drjit's ``PCG32(size, initstate, initseq)`` gives lane ``i`` the stream ``initseq + i``. Each seed owns
+    the :data:`MAX_PAIRS` streams from ``seed * 2**32``, so no two pairs of any estimates share a stream
+    (batches seeded with consecutive ``initseq`` would repeat each other's lanes, shifted by one, and
+    the standard error would be too small by the square root of the number of batches).
+    """
+    return (int(seed) % (1 << 31)) << 32
+
+
+#: Most sample pairs of one estimate (each in its own PCG32 stream, :func:`stream_base`).
+MAX_PAIRS = 1 << 32
+
+
 def specular_mc(sampler: EnvSampler, wo, base_color, roughness: float, metallic: float,
                 pairs: int = 1 << 22, seed: int = 0):
-    """(mean RGB, standard error RGB) of the specular integral by MIS Monte Carlo (module docstring)."""
+    """(mean RGB, standard error RGB) of the specular integral by MIS Monte Carlo (module docstring).
+
+    Every pair is independent: pair ``k`` has its own PCG32 stream (:func:`stream_base`)."""
+    if not 1 < pairs <= MAX_PAIRS:
+        raise ValueError(f"pairs={pairs}: allowed are 2 to {MAX_PAIRS}")
     alpha = max(roughness * roughness, _mf.ALPHA_MIN)
     v_np = np.asarray(wo, float) / np.linalg.norm(wo)
     c = Array3f(*[float(x) for x in base_color])
@@ -115,7 +144,7 @@ def specular_mc(sampler: EnvSampler, wo, base_color, roughness: float, metallic:
     batch = 0
     while done < pairs:
         k = min(BATCH, pairs - done)
-        rng = PCG32(size=k, initstate=seed * 1000003 + batch, initseq=batch + 1)
+        rng = PCG32(size=k, initstate=_splitmix64(seed, batch), initseq=stream_base(seed) + done)
         v = Array3f(*[dr.full(Float, float(x), k) for x in v_np])
         total = dr.zeros(Array3f, k)
         # environment sample

@@ -48,3 +48,19 @@ def test_mc_agrees_with_float64_quadrature(equirect, courtyard_sampler, c, r, m,
     ref = reference_radiance(env, c, r, m, wo)
     assert np.all(np.abs(total - ref) <= 4 * se + 2e-3 * ref), (total, se, ref)
     assert np.all(se < 3e-3 * total)
+
+
+def test_estimates_spread_as_their_standard_error_says(monkeypatch, courtyard_sampler):
+    """Independent seeds, each estimate made of many batches: the spread of the estimates is their stated SE.
+
+    This fails when batches or seeds share random streams (the variance across seeds is then about the
+    number of batches times too large for the stated SE)."""
+    import validation.reference.monte_carlo as mc
+    monkeypatch.setattr(mc, "BATCH", 1 << 10)
+    wo = view_direction(60.0, 200.0)
+    runs = [specular_mc(courtyard_sampler, wo, (0.56, 0.57, 0.58), 0.35, 1.0, pairs=1 << 14, seed=s)
+            for s in range(12)]
+    means = np.array([m[1] for m, _ in runs])
+    se2 = np.mean([se[1] ** 2 for _, se in runs])
+    ratio = means.var(ddof=1) / se2  # ~ chi2(11)/11: 0.25 and 3.5 are beyond its 1% and 0.005% tails
+    assert 0.25 < ratio < 3.5, ratio  # 16 batches sharing their streams give about 16
