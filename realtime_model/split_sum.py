@@ -41,6 +41,7 @@ import numpy as np
 
 from . import dual_paraboloid as _dp
 from . import importance_sampling as _is
+from . import microfacet as _mf
 from ._dr import Array3f, Float, UInt32, dr
 from .microfacet import G1, G_separable, Lambda, roughness_to_alpha
 from .settings import LUT_G_TERMS  # the G terms the LUT can be built with
@@ -177,8 +178,7 @@ def brdf_lut(size: int = LUT_SIZE, n_samples: int = LUT_SAMPLES, g_term: str = "
     else:
         G = G1(NoV, alpha)
     g_vis = dr.select((NoL > 0) & (VoH > 0), G * VoH / dr.maximum(NoH * NoV, 1e-12), 0.0)
-    c = 1.0 - VoH
-    Fc = c * c * c * c * c
+    Fc = _mf.F_Schlick(VoH, 0.0)  # (1 - v.h)^5: F = F0 (1 - Fc) + Fc splits into the A and B sums
     A = dr.block_sum((1.0 - Fc) * g_vis, n_samples) / n_samples
     B = dr.block_sum(Fc * g_vis, n_samples) / n_samples
     lut = np.stack([np.asarray(A, np.float64), np.asarray(B, np.float64)], axis=-1).reshape(S, S, 2)

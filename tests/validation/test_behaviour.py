@@ -14,7 +14,9 @@ record, with the punctual lights in float64 and fewer Monte Carlo pairs where th
 once more when the Monte Carlo reference summed its channels one at a time (changes below 5e-13), and
 when the footprint was halved and outliers got their second check with 4x the samples (GT changes
 below 7e-7); and when each Monte Carlo pair got a PCG32 stream of its own (new random numbers: the
-exact reference's values and z moved within their noise, nothing else).
+exact reference's values and z moved within their noise, nothing else); and when the BRDF LUT took
+Schlick's (1 - v.h)^5 from :func:`realtime_model.microfacet.F_Schlick` (the same power, summed in
+another order: 20 values moved, by at most 6e-6 relative).
 """
 import json
 import subprocess
