@@ -107,7 +107,7 @@ class AngleCases:
         env, m = case.envmap, case.material
         pre = self.ensure_env(env)
         s = self.suite.settings
-        seed = case_seed(self.suite.name, *case.key)
+        seed = case_seed(*self.suite.seed_key(*case.key))
         gt, cached = render_cached(self.gt_cache, gt_request(self.suite, case, seed))
         rt = self.harness.shade(pre, m, case.theta_deg, case.phi_deg, env.lights)
         err = error_record(rt.rgb, gt.rgb, gt.stderr_luminance)
@@ -201,7 +201,7 @@ class AngleCases:
         GT-suspect (:func:`validation.analysis.gt_check.is_suspect`).
         """
         env = case.envmap
-        seed = case_seed("confirm", self.suite.name, *case.key)
+        seed = case_seed("confirm", *self.suite.seed_key(*case.key))
         g, _ = render_cached(self.gt_cache, gt_request(self.suite, case, seed, spp=CONFIRM_SPP_FACTOR * self.suite.spp))
         ex = exact_reference(self._samplers[env.name], case.material, case.theta_deg, case.phi_deg, g, diffuse_exact,
                              env.lights, seed, max_pairs=CONFIRM_SPP_FACTOR * MC_MAX_PAIRS)

@@ -82,8 +82,9 @@ def error_png(gt: np.ndarray, rt: np.ndarray, limit: float = 0.25) -> bytes:
     return png_bytes(np.round(255 * rgba[..., :3]).astype(np.uint8))
 
 
-def image_seed(suite_name: str, case: ImageCase) -> int:
-    return case_seed("image", suite_name, *case.key)
+def image_seed(suite, case: ImageCase) -> int:
+    """The GT seed of an image case of ``suite`` (:meth:`validation.config.specs.Suite.seed_key`)."""
+    return case_seed("image", *suite.seed_key(*case.key))
 
 
 def _write(out_dir: Path, stem: str, gt, rt, gt_se, exposure: float) -> dict:

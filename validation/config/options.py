@@ -14,12 +14,14 @@ def load_top_level(data: dict, f) -> dict:
 
     Also refuses unknown top-level keys and missing required tables, before any table is read.
     """
-    unknown_keys(data, {"name", "spp", "gt_pixels", "ladder", "cross_check", "pareto", "physical", "settings",
-                        "envmaps", "lights", "materials", "sweep", "decors", "images", "stability"}, f, "")
+    unknown_keys(data, {"name", "spp", "gt_pixels", "gt_seed", "ladder", "cross_check", "pareto", "physical",
+                        "settings", "envmaps", "lights", "materials", "sweep", "decors", "images", "stability",
+                        "gate"}, f, "")
     required(data, ("name", "spp", "envmaps", "materials", "sweep"), f, "")
     name = string(data["name"], f, "name")
     spp = number(data["spp"], f, "spp", lo=2, integer=True)
     gt_pixels = number(data.get("gt_pixels", 32), f, "gt_pixels", lo=4, hi=1024, integer=True)
+    gt_seed = number(data.get("gt_seed", 0), f, "gt_seed", lo=0, hi=2 ** 31 - 1, integer=True)
     ladder = boolean(data.get("ladder", True), f, "ladder")
     cross_check = boolean(data.get("cross_check", True), f, "cross_check")
     stability = boolean(data.get("stability", False), f, "stability")
@@ -31,8 +33,8 @@ def load_top_level(data: dict, f) -> dict:
         pareto = tuple((k, tuple(v)) for k, v in parse_vary(pareto))
     except InputError as exc:  # the same syntax as --vary, reported as the suite's key
         raise SuiteError(f"{f}: pareto: {str(exc).removeprefix('--vary ')}") from None
-    return dict(name=name, spp=int(spp), gt_pixels=int(gt_pixels), ladder=ladder, cross_check=cross_check,
-                stability=stability, physical=physical, pareto=pareto)
+    return dict(name=name, spp=int(spp), gt_pixels=int(gt_pixels), gt_seed=int(gt_seed), ladder=ladder,
+                cross_check=cross_check, stability=stability, physical=physical, pareto=pareto)
 
 
 def load_sweep(sw, f) -> tuple:

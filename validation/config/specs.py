@@ -107,6 +107,15 @@ class Suite:
     physical_specs: tuple = ()  # ((material name, PhysicalSpec or None), ...)
     images: ImagesSpec | None = None
     stability: bool = False
+    gt_seed: int = 0
+    gate: dict | None = None  # the [gate] table, checked (validation.config.gate)
+
+    def seed_key(self, *key) -> tuple:
+        """What a GT seed of this suite is hashed from: the suite's name, ``gt_seed`` unless 0, and ``key``.
+
+        ``gt_seed = 0`` keeps the seeds (and cached GT renders) of suites written before it existed; any
+        other value gives every GT render of the suite independent random numbers."""
+        return (self.name, *key) if not self.gt_seed else (self.name, "gt_seed", self.gt_seed, *key)
 
     @property
     def exact(self) -> bool:

@@ -6,6 +6,7 @@ cases are the product materials x envmaps x theta x phi. Keys::
     name = "quick"                 # required
     spp = 1024                     # GT samples per pixel (required, >= 2)
     gt_pixels = 32                 # optional: film side of a GT render
+    gt_seed = 0                    # optional: another number gives independent GT renders (default 0)
     ladder = true                  # optional: evaluate the approximation ladder of every case
     cross_check = true             # optional: check every GT against the exact reference (the ladder's
                                    #   exact step; with the ladder off, that step alone)
@@ -55,6 +56,9 @@ cases are the product materials x envmaps x theta x phi. Keys::
     [sweep]
     theta_deg = [0, 30, 60, 75, 85]  # each in [0, 90)
     phi_deg = [0, 90, 180, 270]
+    [gate]                         # optional: rules of decorval compare (validation.config.gate)
+    alpha = 0.01
+    tolerance_pp = 0.005
 """
 from __future__ import annotations
 
@@ -65,6 +69,7 @@ from .checks import unique_names
 from .decors import load_decors, load_images
 from .lighting import load_envmaps, load_lights
 from .materials import load_materials
+from .gate import load_gate
 from .options import load_settings, load_sweep, load_top_level
 from .specs import Suite, SuiteError
 
@@ -73,7 +78,7 @@ def load_suite(path) -> Suite:
     """Parse and validate a suite file; raise :class:`SuiteError` (one line) on any problem.
 
     The tables are checked in a fixed order (top-level keys, lights, envmaps, materials, unique
-    names, sweep, settings, decors, images), so a file with several problems always reports the
+    names, sweep, settings, decors, images, gate), so a file with several problems always reports the
     same one first.
     """
     path = Path(path)
@@ -88,8 +93,10 @@ def load_suite(path) -> Suite:
     settings = load_settings(data.get("settings", {}), path)
     decors = load_decors(data.get("decors", []), path)
     images = load_images(data.get("images"), decors, envs, path)
+    gate = load_gate(data.get("gate"), path, [m.name for m in mats] + [getattr(d, "name", d) for d in images.decors]
+                     if images else [m.name for m in mats])
     return Suite(path=path.resolve(), envmaps=tuple(envs), materials=tuple(mats), theta_deg=theta_deg,
-                 phi_deg=phi_deg, settings=settings, physical_specs=physical_specs, images=images, **top)
+                 phi_deg=phi_deg, settings=settings, physical_specs=physical_specs, images=images, gate=gate, **top)
 
 
 def _read_toml(path: Path) -> dict:

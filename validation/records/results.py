@@ -18,29 +18,34 @@ Versions: 2 added the env maps' ``thumbnail_png`` and ``lights``, the image case
 angle cases (its footprint on the table is a small square at every theta, ``gt_settings.footprint_m``
 and ``camera``), and added the suite's ``cross_check``, the cases' ``gt_suspect``, ``exact`` (the exact
 reference, whose Monte Carlo data were in the ladder's ``exact`` step before) and ``footprint``, and the
-run's ``gt_check``. :func:`read_results` reads all three: an older file is validated against the same
-schema with the keys added since optional, its ladder's ``exact`` step holding the Monte Carlo data
-(and its ``schema_version``), and returned as it is.
+run's ``gt_check``. 4 added the suite's ``sha256`` (of the suite file), ``gt_seed`` and ``gate`` (its
+``[gate]`` table, optional), which ``decorval compare`` reads. :func:`read_results` reads all four
+(gzipped too, as baselines keep them): an older file is validated against the same schema with the
+keys added since optional, its ladder's ``exact`` step holding the Monte Carlo data (and its
+``schema_version``), and returned as it is.
 """
 from __future__ import annotations
 
+import gzip
 import json
+import zlib
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
 from ..io.errors import InputError
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 #: The version of ``sweep.json`` (:mod:`validation.run.sweep`), which has its own layout.
 SWEEP_SCHEMA_VERSION = 1
 #: The versions :func:`read_results` reads.
-READABLE_VERSIONS = (1, 2, 3)
+READABLE_VERSIONS = (1, 2, 3, 4)
 #: The required keys each ``$def`` of the schema gained in a version (optional when reading older files).
 ADDED_IN = {
     2: {"envmap": ("thumbnail_png", "lights"), "image_files": ("gt_png", "rt_png", "error_png"),
         "physical": ("fresnel_grazing",)},
     3: {"suite": ("cross_check",), "gt_settings": ("footprint_m", "camera"), "case": ("gt_suspect",)},
+    4: {"suite": ("sha256", "gt_seed")},
 }
 #: Longest message of a schema error in :func:`read_results`'s one line (the instance can be a whole table).
 MESSAGE_CHARS = 200
@@ -96,17 +101,26 @@ def schema_error(data, version: int = SCHEMA_VERSION) -> str | None:
     return f"{_json_path(error)}: {msg}"
 
 
+def _not_json(name: str):
+    raise ValueError(f"{name} is not a JSON number: decorval writes NaN and infinity as null and lists them")
+
+
 def read_results(path) -> dict:
-    """Read a results file of a schema version in :data:`READABLE_VERSIONS`; raise
+    """Read a results file (``.json``, or gzipped ``.json.gz`` as baselines keep it) of a schema version in
+    :data:`READABLE_VERSIONS`; raise
     :class:`~validation.io.errors.InputError`, one line naming the file, if it is not one (with the JSON path
     and message of the first schema error)."""
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
+        raw = path.read_bytes()
+        data = json.loads(gzip.decompress(raw) if path.suffix == ".gz" else raw, parse_constant=_not_json)
     except FileNotFoundError:
         raise InputError(f"{path}: no such results file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: not valid JSON ({' '.join(str(exc).split())})") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: a directory without results.json") from None
+    except (json.JSONDecodeError, UnicodeDecodeError, gzip.BadGzipFile, EOFError, zlib.error, ValueError) as exc:
+        raise InputError(f"{path}: not valid {'gzipped ' if path.suffix == '.gz' else ''}JSON "
+                         f"({' '.join(str(exc).split())})") from None
     if not isinstance(data, dict):
         raise InputError(f"{path}: not a results file (a JSON object with schema_version expected, "
                          f"got a {type(data).__name__})")

@@ -63,8 +63,10 @@ class SuiteRunner:
         self.angle = AngleCases(suite, gt_cache)
         self.data = {
             "schema_version": SCHEMA_VERSION,
-            "suite": {"name": suite.name, "file": str(suite.path), "spp": suite.spp, "gt_pixels": suite.gt_pixels,
-                      "ladder": suite.ladder, "cross_check": suite.cross_check, "physical": suite.physical},
+            "suite": {"name": suite.name, "file": str(suite.path), "sha256": file_digest(suite.path), "spp": suite.spp,
+                      "gt_pixels": suite.gt_pixels, "gt_seed": suite.gt_seed, "ladder": suite.ladder,
+                      "cross_check": suite.cross_check, "physical": suite.physical,
+                      **({"gate": suite.gate} if suite.gate is not None else {})},
             "versions": versions(),
             "settings": suite.settings.as_dict(),
             "gt_settings": gt_settings(suite.gt_pixels),
@@ -76,7 +78,7 @@ class SuiteRunner:
 
     def signature(self) -> str:
         """What determines a run's results: the suite file, the env maps' and decor maps' bytes, the settings
-        (with ``--set``), the code and the versions."""
+        (with ``--set``), the GT seed (with ``--gt-seed``), the code and the versions."""
         h = hashlib.sha256()
         h.update(Path(self.suite.path).read_bytes())
         for env in self.suite.envmaps:
@@ -86,7 +88,8 @@ class SuiteRunner:
                 for f in sorted(Path(d.maps).iterdir()):
                     if f.is_file():
                         h.update(f.name.encode() + file_digest(f).encode())
-        h.update(json.dumps([self.suite.settings.as_dict(), self.data["versions"]], sort_keys=True).encode())
+        h.update(json.dumps([self.suite.settings.as_dict(), self.data["versions"], self.suite.gt_seed],
+                            sort_keys=True).encode())
         h.update(source_digest("validation", "realtime_model").encode())
         return h.hexdigest()
 
@@ -172,7 +175,7 @@ class SuiteRunner:
             phys = self.suite.physical and (cond is not None or float(case.decor.metallic.max()) == 0.0)
             rec = done.get(case.key)
             if rec is None or not all((self.out_dir / f).exists() for f in rec["files"].values()):
-                rec = run_image_case(case, screen, im.width, im.spp, image_seed(self.suite.name, case), pre,
+                rec = run_image_case(case, screen, im.width, im.spp, image_seed(self.suite, case), pre,
                                      self.angle.display_exposure(env), self.out_dir, self.gt_cache, phys, cond)
             self.data["images"].append(rec)
             self.data["images_noise"] = images_noise(self.data["images"], im.spp, im.noise_target)

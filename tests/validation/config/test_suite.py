@@ -182,3 +182,33 @@ def test_an_entry_of_an_array_of_tables_that_is_not_a_table(tmp_path, table):
         load_suite(_write(tmp_path, text))
     msg = str(e.value)
     assert "\n" not in msg and f"{table}[0] = 1: expected a table" in msg, msg
+
+
+def test_gate_table_and_gt_seed(tmp_path):
+    text = GOOD.replace("spp = 16", "spp = 16\ngt_seed = 7") + (
+        "[gate]\nalpha = 0.05\ntolerance_pp = 0.01\npixel_fraction = 0.01\n[gate.materials]\noak = 0.2\n")
+    s = load_suite(_write(tmp_path, text))
+    assert s.gt_seed == 7 and s.gate == {"alpha": 0.05, "tolerance_pp": 0.01, "pixel_fraction": 0.01,
+                                         "materials": {"oak": 0.2}}
+    assert s.seed_key(1) == ("t", "gt_seed", 7, 1)
+    assert load_suite(_write(tmp_path, GOOD)).seed_key(1) == ("t", 1)  # 0: the seeds of before gt_seed
+
+
+@pytest.mark.parametrize("extra,key", [
+    ("[gate]\nalpha = 0.0\n", "gate.alpha"), ("[gate]\nalpha = 1.0\n", "gate.alpha"),
+    ("[gate]\ntolerance_pp = -0.1\n", "gate.tolerance_pp"), ("[gate]\npixel_fraction = 1\n", "gate.pixel_fraction"),
+    ("[gate]\nbeta = 1\n", "gate.beta"), ("[gate.materials]\nwalnut = 0.1\n", "gate.materials.walnut"),
+    ("[gate.materials]\noak = \"big\"\n", "gate.materials.oak"), ("gate = 3\n", "gate"),
+])
+def test_bad_gate_tables(tmp_path, extra, key):
+    text = (extra + GOOD) if extra.startswith("gate =") else GOOD + extra
+    with pytest.raises(SuiteError) as exc:
+        load_suite(_write(tmp_path, text))
+    msg = str(exc.value)
+    assert "\n" not in msg and key in msg
+
+
+@pytest.mark.parametrize("value", ["-1", "2147483648", "1.5", "true"])
+def test_bad_gt_seed(tmp_path, value):
+    with pytest.raises(SuiteError, match="gt_seed"):
+        load_suite(_write(tmp_path, GOOD.replace("spp = 16", f"spp = 16\ngt_seed = {value}")))

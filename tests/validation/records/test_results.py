@@ -57,7 +57,7 @@ def _refused(tmp_path, data) -> str:
 
 
 def test_a_run_validates_against_the_schema(run_dir, results):
-    assert results["schema_version"] == SCHEMA_VERSION == 3
+    assert results["schema_version"] == SCHEMA_VERSION == 4
     assert schema_error(results) is None
     assert read_results(run_dir / "results.json") == results
     # what the behaviour suite is there for is all in it
@@ -202,7 +202,7 @@ def test_a_version_1_file_is_read(tmp_path, results):
 def test_other_versions_are_refused(tmp_path, results, version):
     results["schema_version"] = version
     msg = _refused(tmp_path, results)
-    assert f"schema_version {version!r}" in msg and "1, 2 or 3" in msg
+    assert f"schema_version {version!r}" in msg and "1, 2, 3 or 4" in msg
 
 
 def test_not_results_at_all(tmp_path):
@@ -269,3 +269,18 @@ def test_mc_data_belong_to_the_exact_record(results):
     bad = copy.deepcopy(results)
     del bad["cases"][0]["gt_suspect"]
     assert "'gt_suspect' is a required property" in schema_error(bad)
+
+
+def test_a_version_3_file_is_read(tmp_path, results):
+    """Version 4 added the suite's ``sha256`` and ``gt_seed`` (and the optional ``gate``): a file without them
+    reads as version 3 and is refused as version 4."""
+    v3 = copy.deepcopy(results)
+    for k in ("sha256", "gt_seed"):
+        del v3["suite"][k]
+    v3["schema_version"] = 3
+    assert schema_error(v3, 3) is None
+    p = tmp_path / "v3.json"
+    p.write_text(json.dumps(v3))
+    assert read_results(p)["suite"] == v3["suite"]
+    v3["schema_version"] = 4
+    assert "'sha256' is a required property" in _refused(tmp_path, v3)
