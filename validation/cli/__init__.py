@@ -2,8 +2,11 @@
 
 Sub-commands::
 
-    decorval run SUITE.toml --out DIR [--set KEY=VALUE ...] [--gt-cache DIR | --no-gt-cache]
-                                           run a suite: DIR/results.json and DIR/report.html
+    decorval run SUITE.toml --out DIR [--set KEY=VALUE ...] [--gt-cache DIR | --no-gt-cache] [--baseline B]
+                                           run a suite: DIR/results.json and DIR/report.html (and gate it)
+    decorval compare BASELINE CURRENT [--json F] [--junit F]
+                                           the regression gate: exit 1 when a case regressed
+    decorval baseline accept RUN_DIR       keep a run as its suite's baseline (reports/baselines/SUITE)
     decorval report RESULTS.json [--out]   rebuild the HTML report from a results file
     decorval sh ENVMAP.exr [--json]        order-3 SH coefficients of an env map
     decorval sweep SUITE.toml --vary KEY=V1,V2 [--vary ...] --out DIR
@@ -30,11 +33,11 @@ import sys
 from realtime_model import BackendError  # no drjit import: safe before the libLLVM check
 
 from ..io.errors import InputError
-from . import bench, decompose, report, run, sh, sweep
+from . import baseline, bench, compare, decompose, report, run, sh, sweep
 
 EXIT_BAD_INPUT = 2
 #: One module per sub-command, each with ``add_parser(sub)`` and ``main(args)``.
-COMMANDS = (run, report, sh, sweep, bench, decompose)
+COMMANDS = (run, compare, baseline, report, sh, sweep, bench, decompose)
 
 
 def build_parser() -> argparse.ArgumentParser:

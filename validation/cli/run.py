@@ -1,14 +1,19 @@
 """``decorval run SUITE.toml --out DIR``: run a suite into DIR/results.json, then DIR/report.html.
 
+With ``--baseline B`` the run is then gated against B (``decorval compare B DIR``, :mod:`.compare`):
+exit 1 on a regression. ``--gt-seed N`` gives the suite's GT renders independent random numbers.
+
 Exit status 1 when a case is GT-suspect (:mod:`validation.analysis.gt_check`), after both files are
 written and a warning has named the cases, unless ``--allow-suspect-gt``: a GT that disagrees with the
 exact reference is a bug to find before the errors are read, as NaN is.
 """
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
+from ..io.errors import InputError
 from .common import add_gt_cache_args, add_set_arg, cache_line, gt_cache
 
 
@@ -21,6 +26,12 @@ def add_parser(sub) -> None:
                    help="start over instead of resuming an interrupted run in --out (same suite, settings, code)")
     r.add_argument("--allow-suspect-gt", action="store_true",
                    help="exit 0 even when cases are GT-suspect (they are still flagged and reported)")
+    r.add_argument("--gt-seed", type=int, default=None, metavar="N",
+                   help="GT seed of the suite (its gt_seed): another number gives independent GT renders")
+    r.add_argument("--baseline", metavar="DIR",
+                   help="then gate the run against this baseline (decorval compare): exit 1 on a regression")
+    from .compare import add_gate_args
+    add_gate_args(r)
     add_set_arg(r)
     add_gt_cache_args(r)
     r.set_defaults(func=main)
@@ -30,6 +41,14 @@ def main(args) -> int:
     from ..config import load_suite
     from ..config.vary import apply_sets
     suite = apply_sets(load_suite(args.suite), args.set)  # before Mitsuba loads: bad input fails fast
+    if args.gt_seed is not None:
+        if not 0 <= args.gt_seed < 2 ** 31:
+            raise InputError(f"--gt-seed {args.gt_seed}: allowed is an integer in [0, 2147483647]")
+        suite = dataclasses.replace(suite, gt_seed=args.gt_seed)
+    if args.baseline is not None:
+        from .compare import results_path
+        from ..records.results import read_results
+        read_results(results_path(args.baseline))  # a bad baseline fails before the run, not after it
     from ..report import build_report
     from ..run.runner import run_suite
     out = Path(args.out)
@@ -38,6 +57,10 @@ def main(args) -> int:
     cache = gt_cache(args)
     data = run_suite(suite, out, progress=None if args.quiet else sys.stderr, gt_cache=cache, resume=not args.fresh)
     cache_line(cache)
+    status = 0
+    if args.baseline is not None:  # before the report, which links the diff
+        from .compare import gate
+        status = gate(args.baseline, out, args.alpha, args.tolerance, None, args.json, args.junit, rebuild_report=False)
     rep = build_report(data, out / "report.html", results_dir=out)
     print(f"decorval: wrote {out / 'results.json'} and {rep}", file=sys.stderr)
     suspect = data["gt_check"]["suspect"]
@@ -45,4 +68,4 @@ def main(args) -> int:
         print(f"decorval: error: {len(suspect)} GT-suspect cases (named above; gt_suspect in results.json); "
               f"--allow-suspect-gt to accept them", file=sys.stderr)
         return 1
-    return 0
+    return status

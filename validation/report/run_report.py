@@ -14,6 +14,7 @@ import numpy as np
 from ..analysis.scoring import Z_RESOLVED
 from ..analysis.summary import rel_error
 from . import accuracy, envmaps, gt_check, images, ladder, noise, physical, stability, sweep
+from .compare import gate_banner
 from .context import ReportContext
 from .page import esc, html_page
 
@@ -51,9 +52,9 @@ def header(data, ctx) -> str:
          f"{len(ctx.phis)} φ), GT {data['suite']['spp']} spp × {data['suite']['gt_pixels']}² pixels. "
          f"{errors} {n_res} of {len(trusted)} errors are resolved by the GT "
          f"(|z| &gt; {Z_RESOLVED:g}, z = error / GT standard error); the rest are within GT noise{left_out}.</p>"]
-    banner = gt_check.suspect_banner(data)
-    if banner is not None:
-        h.append(banner)
+    for banner in (gt_check.suspect_banner(data), gate_banner(data, ctx.results_dir)):
+        if banner is not None:
+            h.append(banner)
     if data.get("finished") is None:
         h.append("<p><b>This run did not finish; the report shows the cases done so far.</b></p>")
     return "\n".join(h)
