@@ -25,7 +25,7 @@ def gt_noise_study(suite: Suite, gt_cache=None) -> list:
         spps, rel = [], []
         for f in GT_STUDY_FRACTIONS:
             spp = max(2, int(round(suite.spp * f)))
-            g, _ = render_cached(gt_cache, gt_request(suite, case, case_seed("noise-study", spp, *case.key), spp))
+            g, _ = render_cached(gt_cache, gt_request(suite, case, case_seed("noise-study", spp, *case.key, *suite.seed_key()[1:]), spp))
             spps.append(spp)
             rel.append(g.stderr_luminance / g.luminance if g.luminance > 0 else float("nan"))
         out.append({"material": case.material.name, "envmap": case.envmap.name, "theta_deg": case.theta_deg,

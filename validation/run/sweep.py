@@ -56,7 +56,7 @@ def render_gts(suite, cases, gt_cache=None, progress=sys.stderr) -> list:
     t0 = time.perf_counter()
     out = []
     for i, case in enumerate(cases):
-        g, _ = render_cached(gt_cache, gt_request(suite, case, case_seed(suite.name, *case.key)))
+        g, _ = render_cached(gt_cache, gt_request(suite, case, case_seed(*suite.seed_key(*case.key))))
         out.append({k: getattr(g, k) for k in GT_KEYS})
         if progress is not None and ((i + 1) % 20 == 0 or i + 1 == len(cases)):
             print(f"[GT {i + 1}/{len(cases)}] {time.perf_counter() - t0:.0f}s", file=progress, flush=True)
