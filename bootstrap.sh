@@ -3,7 +3,8 @@
 #
 #   bash bootstrap.sh quick   # the quick accuracy report -> reports/quick/report.html
 #   bash bootstrap.sh test    # the test suite (pytest, without the nightly checks)
-#   bash bootstrap.sh nightly # the nightly accuracy report and the nightly tests
+#   bash bootstrap.sh nightly # the nightly accuracy report, gated against reports/baselines/nightly,
+#                             # and the nightly tests: fails on a regression or a failing test
 #
 # Idempotent: it installs what is missing and nothing else.
 #  1. libLLVM >= 16 for drjit's LLVM backend (Debian's libllvm19; needs root
@@ -54,7 +55,12 @@ fi
 case "${1:-}" in
     quick)   exec .venv/bin/decorval run scenes/suites/quick.toml --out reports/quick ;;
     test)    exec .venv/bin/python -m pytest -q ;;
-    nightly) .venv/bin/decorval run scenes/suites/nightly.toml --out reports/nightly
-             exec .venv/bin/python -m pytest -q -m nightly ;;
+    nightly) gate=0
+             .venv/bin/decorval run scenes/suites/nightly.toml --out reports/nightly \
+                 --baseline reports/baselines/nightly --junit reports/nightly/gate.xml || gate=$?
+             tests=0
+             .venv/bin/python -m pytest -q -m nightly || tests=$?
+             [ "$gate" = 0 ] || say "nightly gate failed (exit $gate): reports/nightly/compare.html"
+             [ "$gate" = 0 ] && [ "$tests" = 0 ] ;;
     *)       say "usage: bash bootstrap.sh quick|test|nightly"; exit 2 ;;
 esac
