@@ -155,8 +155,8 @@ def compare_page(record: dict) -> str:
     notes = record.get("notes", [])
     if notes:
         rows = "".join(f"<tr><td class=l>{esc(x['what'])}</td><td class=l>{esc(x['key'])}</td>"
-                       f"<td class=l>{esc(repr(x['baseline']))}</td><td class=l>{esc(repr(x['current']))}</td></tr>"
-                       for x in notes)
+                       f"<td class=l style='word-break:break-all'>{esc(repr(x['baseline']))}</td>"
+                       f"<td class=l style='word-break:break-all'>{esc(repr(x['current']))}</td></tr>" for x in notes)
         head.append("<h2>Changed besides the numbers</h2><table><tr><th class=l>what</th><th class=l>key</th>"
                     f"<th class=l>baseline</th><th class=l>current</th></tr>{rows}</table>")
     cases = sorted([r for r in record["rows"] if r["kind"] == "case"], key=_sort_key)
