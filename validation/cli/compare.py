@@ -1,13 +1,14 @@
 """``decorval compare BASELINE CURRENT``: the regression gate (:mod:`validation.analysis.gate`).
 
 BASELINE and CURRENT are run directories (or their ``results.json``); a baseline directory made by
-``decorval baseline accept`` holds the same files. Prints one line per failing case and a summary,
+``decorval baseline accept`` holds the same files. Prints a line per failing case (the first 20) and a summary,
 writes the diff beside CURRENT's results as ``compare.json`` and as HTML (``compare.html``, or
 ``--html``), and with ``--json`` / ``--junit`` as JSON and JUnit XML elsewhere. CURRENT's report is
 written again to link the diff.
 
 Exit status 0: no regression (improvements and GT changes are reported, not failed); 1: a case
-regressed or is missing; 2: bad input (a missing, damaged or foreign results file), one line.
+regressed, is missing or moved where it cannot be tested; 2: bad input (a missing, damaged or foreign
+results file, duplicate cases, an output that is an input or cannot be written), one line.
 """
 from __future__ import annotations
 
