@@ -234,36 +234,38 @@ def duplicates(results: dict) -> list:
 
 # --------------------------------------------------------------------------- a whole run
 
+def _paired(base: list, cur: list, key):
+    """``(key, baseline record or None, current record or None)`` of every key of either run, sorted."""
+    b, c = {key(x): x for x in base}, {key(x): x for x in cur}
+    return [(k, b.get(k), c.get(k)) for k in sorted(set(b) | set(c))]
+
+
+def _row(kind: str, key: dict, label: str, tolerance: float, b, c) -> dict:
+    """A row with its verdict when a side is missing (``missing`` / ``added``), else to be tested."""
+    row = {"kind": kind, "key": key, "label": label, "tolerance": tolerance}
+    if c is None or b is None:
+        row.update(verdict="missing" if c is None else "added", test=None)
+    return row
+
+
 def _case_rows(base: dict, cur: dict, rules: GateRules) -> list:
-    bc = {case_key(c): c for c in base.get("cases", [])}
-    cc = {case_key(c): c for c in cur.get("cases", [])}
     rows = []
-    for k in sorted(set(bc) | set(cc)):
-        row = {"kind": "case", "key": {"material": k[0], "envmap": k[1], "theta_deg": k[2], "phi_deg": k[3]},
-               "label": f"{k[0]} / {k[1]} theta={k[2]:g} phi={k[3]:g}", "tolerance": rules.tolerance(k[0])}
-        if k not in cc:
-            row.update(verdict="missing", test=None)
-        elif k not in bc:
-            row.update(verdict="added", test=None)
-        else:
-            row["test"] = case_test(bc[k], cc[k])
+    for k, b, c in _paired(base.get("cases", []), cur.get("cases", []), case_key):
+        row = _row("case", {"material": k[0], "envmap": k[1], "theta_deg": k[2], "phi_deg": k[3]},
+                   f"{k[0]} / {k[1]} theta={k[2]:g} phi={k[3]:g}", rules.tolerance(k[0]), b, c)
+        if "verdict" not in row:
+            row["test"] = case_test(b, c)
         rows.append(row)
     return rows
 
 
 def _image_rows(base: dict, cur: dict, rules: GateRules, base_images, cur_images) -> list:
-    bi = {image_key(i): i for i in base.get("images", [])}
-    ci = {image_key(i): i for i in cur.get("images", [])}
     rows = []
-    for k in sorted(set(bi) | set(ci)):
-        row = {"kind": "image", "key": {"decor": k[0], "envmap": k[1], "view": k[2]},
-               "label": f"image {k[0]} / {k[1]} / {k[2]}", "tolerance": rules.tolerance(k[0])}
-        if k not in ci:
-            row.update(verdict="missing", test=None)
-        elif k not in bi:
-            row.update(verdict="added", test=None)
-        else:
-            arrays = (base_images(bi[k]), cur_images(ci[k])) if base_images and cur_images else ("not read",) * 2
+    for k, b, c in _paired(base.get("images", []), cur.get("images", []), image_key):
+        row = _row("image", {"decor": k[0], "envmap": k[1], "view": k[2]}, f"image {k[0]} / {k[1]} / {k[2]}",
+                   rules.tolerance(k[0]), b, c)
+        if "verdict" not in row:
+            arrays = (base_images(b), cur_images(c)) if base_images and cur_images else ("not read",) * 2
             bad = [f"{side}: {a}" for side, a in zip(("baseline", "current"), arrays) if not isinstance(a, dict)]
             if bad:
                 row.update(verdict="missing", test=None, reason="image arrays not read (" + "; ".join(bad) + ")")
