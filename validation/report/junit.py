@@ -1,8 +1,9 @@
 """The gate's record as JUnit XML, one ``<testcase>`` per angle case and per image case, for a CI's test tab.
 
-A ``regressed`` or ``missing`` case is a ``<failure>`` whose message gives the baseline, the current
-value, their difference and its z; ``added`` cases are skipped (``<skipped>``, nothing to compare);
-every other verdict passes, with the numbers in ``<system-out>``. The suite's properties hold the
+A ``regressed``, ``missing`` or ``untested`` case is a ``<failure>`` whose message gives the baseline,
+the current value, their difference and its z (or why it could not be tested); ``added`` cases are
+skipped (``<skipped>``, nothing to compare); every other verdict passes, with the numbers in
+``<system-out>``. The suite's properties hold the
 rules (alpha, tolerance) and the number of tests of the family.
 """
 from __future__ import annotations
@@ -69,8 +70,8 @@ def junit_xml(record: dict) -> bytes:
         if text:
             ET.SubElement(tc, "system-out").text = f"{r['verdict']}: {text}"
     for note in notes:
-        tc = ET.SubElement(suite, "testcase", classname=f"{name}.notes", name=xml_text(f"{note['what']}: {note['key']}"),
-                           time="0")
+        tc = ET.SubElement(suite, "testcase", classname=f"{name}.notes",
+                           name=xml_text(f"{note['what']}: {note['key']}"), time="0")
         ET.SubElement(tc, "system-out").text = xml_text(f"baseline {note['baseline']!r}, current {note['current']!r}")
     ET.indent(suites)
     return ET.tostring(suites, encoding="utf-8", xml_declaration=True)
