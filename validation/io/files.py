@@ -72,13 +72,26 @@ def append_jsonl(path, record) -> None:
 def read_jsonl(path) -> list:
     """The records of a journal; a line that does not parse (the one being written when a run was killed)
     is skipped."""
+    return [rec for _, rec in read_jsonl_lines(path) if rec is not None]
+
+
+def read_jsonl_lines(path) -> list:
+    """``(line number, record or None)`` of every line of a journal: None where the line is not a JSON object
+    (cut short when a run was killed, or damaged)."""
     out = []
-    for line in Path(path).read_text().splitlines():
+    for n, line in enumerate(Path(path).read_text(errors="replace").splitlines(), 1):
         try:
-            out.append(json.loads(line))
+            rec = json.loads(line)
         except ValueError:
-            continue
+            rec = None
+        out.append((n, rec if isinstance(rec, dict) else None))
     return out
+
+
+def rewrite_jsonl(path, records) -> None:
+    """Replace the journal ``path`` by ``records`` at once (a temporary file and a rename): a kill leaves
+    either the old journal or the new one, never a journal without the records it had."""
+    atomic_write(path, "".join(json.dumps(clean(r), allow_nan=False) + "\n" for r in records).encode())
 
 
 _FILE_DIGESTS: dict = {}

@@ -17,6 +17,11 @@ def _warn(text: str) -> None:
     print(f"decorval: warning: {text}", file=sys.stderr, flush=True)
 
 
+def resume_warning(text: str) -> None:
+    """What a resumed run could not take from its journals (stderr)."""
+    _warn(text)
+
+
 def resuming(progress, cases: int, images: int) -> None:
     if progress is not None:
         print(f"decorval: resuming: {cases} cases and {images} image cases are done", file=progress, flush=True)

@@ -21,7 +21,8 @@ from ..analysis.summary import accuracy
 from ..cases.angle import AngleCases
 from ..config import Suite
 from ..gt.scene import gt_settings
-from ..io.files import append_jsonl, file_digest, non_finite_paths, read_jsonl, source_digest, write_json
+from ..io.files import (append_jsonl, file_digest, non_finite_paths, read_jsonl_lines, rewrite_jsonl, source_digest,
+                        write_json)
 from ..records.provenance import versions
 from ..records.results import SCHEMA_VERSION
 from . import progress as _progress
@@ -102,8 +103,19 @@ class SuiteRunner:
             if json.loads(meta.read_text()).get("signature") != self._signature:
                 return {}
         except ValueError:
+            _progress.resume_warning(f"{meta}: damaged; the finished cases in {journal.name} are computed again")
             return {}
-        return {key_of(rec): rec for rec in read_jsonl(journal)}
+        out, bad = {}, []
+        for n, rec in read_jsonl_lines(journal):
+            try:
+                out[key_of(rec)] = rec
+            except (TypeError, KeyError, ValueError):
+                bad.append(n)
+        if bad:
+            _progress.resume_warning(f"{journal}: line{'s' if len(bad) > 1 else ''} "
+                              f"{', '.join(map(str, bad[:5]))}{' ...' if len(bad) > 5 else ''} not a finished "
+                              f"record (cut short or damaged): those cases are computed again")
+        return out
 
     def run(self) -> dict:
         """Run every case; ``results.json`` is complete on return and up to date on any exit.
@@ -130,18 +142,21 @@ class SuiteRunner:
         return self.data
 
     def run_angle_cases(self, done: dict, t_start: float) -> None:
-        """Every angle case, each appended to the journal when done (or taken from it when resuming)."""
-        self.journal_path.unlink(missing_ok=True)
+        """Every angle case, each appended to the journal when done (or taken from it when resuming).
+
+        The journal is first replaced, at once, by the records it resumes (none on a fresh run): a kill
+        at any point leaves every finished case in it."""
         cases = self.suite.cases()
+        rewrite_jsonl(self.journal_path, [done[c.key] for c in cases if c.key in done])
         last_write = time.perf_counter()
         for i, case in enumerate(cases):
             record = done.get(case.key)
             if record is None:
                 record = self.angle.record(case)
+                append_jsonl(self.journal_path, record)
             else:
                 self.angle.ensure_env(case.envmap)
             self.data["cases"].append(record)
-            append_jsonl(self.journal_path, record)
             if time.perf_counter() - last_write > RESULTS_WRITE_INTERVAL:
                 write_json(self.results_path, self.data)
                 last_write = time.perf_counter()
@@ -167,19 +182,20 @@ class SuiteRunner:
         cases = self.image_cases()
         self.data["images"] = []
         journal = self.out_dir / "images.jsonl"
-        journal.unlink(missing_ok=True)
+        done = {k: r for k, r in done.items() if all((self.out_dir / f).exists() for f in r["files"].values())}
+        rewrite_jsonl(journal, [done[c.key] for c, _ in cases if c.key in done])  # as run_angle_cases does
         for i, (case, spec) in enumerate(cases):
             env = case.envmap
             pre = self.angle.harness.precomputed(env)
             cond = spec.physical_conductor
             phys = self.suite.physical and (cond is not None or float(case.decor.metallic.max()) == 0.0)
             rec = done.get(case.key)
-            if rec is None or not all((self.out_dir / f).exists() for f in rec["files"].values()):
+            if rec is None:
                 rec = run_image_case(case, screen, im.width, im.spp, image_seed(self.suite, case), pre,
                                      self.angle.display_exposure(env), self.out_dir, self.gt_cache, phys, cond)
+                append_jsonl(journal, rec)
             self.data["images"].append(rec)
             self.data["images_noise"] = images_noise(self.data["images"], im.spp, im.noise_target)
-            append_jsonl(journal, rec)
             write_json(self.results_path, self.data)
             _progress.image_line(self.progress, i + 1, len(cases), rec, time.perf_counter() - t_start)
         _progress.images_noise_warning(self.data["images_noise"])

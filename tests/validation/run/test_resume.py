@@ -98,3 +98,52 @@ def test_a_run_that_produces_nan_fails(suite, tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert "NaN or infinite values in the results (first: cases[0].rt.rgb[0])" in err
     assert json.loads((out / "results.json").read_text())["non_finite"][0] == "cases[0].rt.rgb[0]"
+
+
+def _partial(suite, out, n=8):
+    """A run of ``suite`` into ``out`` killed (SIGKILL) once ``n`` cases are in its journal; their count."""
+    p = subprocess.Popen(_cmd(suite, out), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                         start_new_session=True)
+    journal = out / "cases.jsonl"
+    t0 = time.time()
+    while time.time() - t0 < 120:
+        if journal.exists() and len(journal.read_text().splitlines()) >= n:
+            break
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    return len([ln for ln in journal.read_text().splitlines() if ln.strip()])
+
+
+def test_an_interrupt_while_resuming_loses_no_finished_case(suite, tmp_path, monkeypatch):
+    """Ctrl-C right as a resumed run starts (before it has computed anything) leaves every finished case in
+    the journal: it is rewritten at once, never emptied and filled again."""
+    from validation.cases.angle import AngleCases
+    from validation.cli import main
+    out = tmp_path / "r"
+    n_done = _partial(suite, out)
+    kept = (out / "cases.jsonl").read_text().splitlines()
+
+    def interrupted(self, env):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(AngleCases, "ensure_env", interrupted)
+    assert main(["run", str(suite), "--out", str(out), "--quiet", "--no-gt-cache"]) == 130
+    lines = (out / "cases.jsonl").read_text().splitlines()
+    assert len(lines) >= n_done - 1 and set(lines) <= set(kept)
+
+
+def test_damaged_journal_lines_are_named_and_their_cases_computed_again(suite, tmp_path):
+    whole = tmp_path / "whole"
+    subprocess.run(_cmd(suite, whole), check=True, cwd=ROOT, capture_output=True)
+    out = tmp_path / "d"
+    _partial(suite, out)
+    journal = out / "cases.jsonl"
+    lines = journal.read_text().splitlines()
+    lines[2] = lines[2][: len(lines[2]) // 2]  # cut short
+    lines[4] = '{"material": "oak"}'  # parses, but is no record
+    journal.write_text("\n".join(lines) + "\n")
+    r = subprocess.run(_cmd(suite, out), check=True, cwd=ROOT, capture_output=True, text=True)
+    assert "cases.jsonl: lines 3, 5 not a finished record" in r.stderr
+    a = json.loads((whole / "results.json").read_text())
+    b = json.loads((out / "results.json").read_text())
+    assert _values(b["cases"]) == _values(a["cases"])
