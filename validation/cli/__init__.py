@@ -18,9 +18,11 @@ Sub-commands::
     decorval bench [--sizes 1024x512,...] [--backend llvm|cuda] --out DIR
                                            precompute stages and forward pass timed (seed's Table 1)
 
-Bad input (a suite key, a missing file, an unusable libLLVM) ends with one
-line on stderr and exit status 2: each sub-command imports what it needs when it runs, inside
-:func:`main`'s error handling, so that nothing fails before it can be reported.
+Ctrl-C exits 130 and SIGTERM 143, each with one line, after ``results.json`` is written with the
+cases finished so far (the journals hold them for a resume). Bad input (a suite key, a missing file,
+an unusable libLLVM) ends with one line on stderr and exit status 2: each sub-command imports what
+it needs when it runs, inside :func:`main`'s error handling, so that nothing fails before it can be
+reported.
 
 May import every layer: :mod:`validation.run`, :mod:`validation.report`, :mod:`validation.bench` and
 what they build on.
@@ -28,7 +30,9 @@ what they build on.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 
 from realtime_model import BackendError  # no drjit import: safe before the libLLVM check
 
@@ -36,6 +40,8 @@ from ..io.errors import InputError
 from . import baseline, bench, compare, decompose, report, run, sh, sweep
 
 EXIT_BAD_INPUT = 2
+#: Exit status after SIGTERM (128 + 15, as a shell reports a process the signal ended).
+EXIT_TERMINATED = 143
 #: One module per sub-command, each with ``add_parser(sub)`` and ``main(args)``.
 COMMANDS = (run, compare, baseline, report, sh, sweep, bench, decompose)
 
@@ -48,10 +54,23 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``timeout``, batch schedulers), raised where the process is, as Ctrl-C's KeyboardInterrupt is."""
+
+
+def _terminate(signum, frame):
+    raise Terminated()
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate) if threading.current_thread() is threading.main_thread() \
+        else None
     try:
         return args.func(args)
+    except Terminated:
+        print("decorval: terminated (SIGTERM); finished cases are in results.json and its journal", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         print("decorval: interrupted; finished cases are in results.json", file=sys.stderr)
         return 130
@@ -64,6 +83,9 @@ def main(argv=None) -> int:
             raise
         print(f"decorval: error: {exc}", file=sys.stderr)
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -147,3 +147,24 @@ def test_damaged_journal_lines_are_named_and_their_cases_computed_again(suite, t
     a = json.loads((whole / "results.json").read_text())
     b = json.loads((out / "results.json").read_text())
     assert _values(b["cases"]) == _values(a["cases"])
+
+
+def test_sigterm_writes_the_results_and_exits_143_with_one_line(suite, tmp_path):
+    out = tmp_path / "t"
+    p = subprocess.Popen(_cmd(suite, out), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    journal = out / "cases.jsonl"
+    t0 = time.time()
+    while time.time() - t0 < 120:
+        if journal.exists() and len(journal.read_text().splitlines()) >= 8:
+            break
+        time.sleep(0.05)
+    p.send_signal(signal.SIGTERM)
+    err = p.communicate(timeout=120)[1]
+    assert p.returncode == 143, err
+    assert err.strip().splitlines()[-1].startswith("decorval: terminated (SIGTERM)") and "Traceback" not in err
+    data = json.loads((out / "results.json").read_text())
+    assert data["finished"] is None and len(data["cases"]) >= 8
+    assert not list(out.glob(".tmp-*"))  # no temporary file left behind
+    r = subprocess.run(_cmd(suite, out), check=True, cwd=ROOT, capture_output=True, text=True)
+    assert json.loads((out / "results.json").read_text())["resumed"]["cases"] >= 8
