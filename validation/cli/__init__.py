@@ -22,7 +22,8 @@ Ctrl-C exits 130 and SIGTERM 143, each with one line, after ``results.json`` is 
 cases finished so far (the journals hold them for a resume). Bad input (a suite key, a missing file,
 an unusable libLLVM) ends with one line on stderr and exit status 2: each sub-command imports what
 it needs when it runs, inside :func:`main`'s error handling, so that nothing fails before it can be
-reported.
+reported. Anything else is a bug: one line (``internal error: ...``), its traceback in ``OUT/error.log``
+(or ``./decorval-error.log``), exit status 70.
 
 May import every layer: :mod:`validation.run`, :mod:`validation.report`, :mod:`validation.bench` and
 what they build on.
@@ -42,6 +43,8 @@ from . import baseline, bench, compare, decompose, report, run, sh, sweep
 EXIT_BAD_INPUT = 2
 #: Exit status after SIGTERM (128 + 15, as a shell reports a process the signal ended).
 EXIT_TERMINATED = 143
+#: Exit status of a bug (an unexpected exception): EX_SOFTWARE of sysexits.h.
+EXIT_INTERNAL = 70
 #: One module per sub-command, each with ``add_parser(sub)`` and ``main(args)``.
 COMMANDS = (run, compare, baseline, report, sh, sweep, bench, decompose)
 
@@ -62,6 +65,25 @@ def _terminate(signum, frame):
     raise Terminated()
 
 
+def internal_error(exc: BaseException, args) -> int:
+    """A bug, not bad input: one line naming it and the log that holds its traceback (``OUT/error.log``
+    of a command with ``--out``, else ``./decorval-error.log``); exit :data:`EXIT_INTERNAL`."""
+    import traceback
+    from pathlib import Path
+    out = getattr(args, "out", None)
+    log = Path(out) / "error.log" if out and Path(out).is_dir() else Path("decorval-error.log")
+    text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+    try:
+        with open(log, "a") as fh:
+            fh.write(f"decorval {' '.join(sys.argv[1:])}\n{text}\n")
+        where = f"details in {log}"
+    except OSError:
+        where = "the log could not be written: " + " | ".join(text.strip().splitlines()[-3:])
+    msg = " ".join(str(exc).split()) or type(exc).__name__
+    print(f"decorval: internal error: {type(exc).__name__}: {msg[:200]} ({where})", file=sys.stderr)
+    return EXIT_INTERNAL
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     previous = signal.signal(signal.SIGTERM, _terminate) if threading.current_thread() is threading.main_thread() \
@@ -80,7 +102,7 @@ def main(argv=None) -> int:
     except Exception as exc:
         from ..run.runner import NonFiniteResults
         if not isinstance(exc, NonFiniteResults):
-            raise
+            return internal_error(exc, args)
         print(f"decorval: error: {exc}", file=sys.stderr)
         return 1
     finally:

@@ -176,3 +176,19 @@ def test_bad_pareto_key(tiny_suite, tmp_path, capsys):
     tiny_suite.write_text(tiny_suite.read_text().replace("gt_pixels = 8", 'gt_pixels = 8\npareto = ["nope.x=1,2"]'))
     assert main(["run", str(tiny_suite), "--out", str(tmp_path / "x")]) == 2
     assert "pareto: nope.x: unknown setting" in capsys.readouterr().err
+
+
+def test_a_bug_is_one_line_exit_70_and_its_traceback_in_the_log(tiny_suite, tmp_path, monkeypatch, capsys):
+    """An unexpected exception is not bad input (2) and not shown as a traceback: one line names it and the
+    log that holds the traceback."""
+    from validation.cases.angle import AngleCases
+
+    def broken(self, case):
+        raise ZeroDivisionError("float division by zero")
+    monkeypatch.setattr(AngleCases, "record", broken)
+    out = tmp_path / "out"
+    assert main(["run", str(tiny_suite), "--out", str(out), "--quiet"]) == 70
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err == f"decorval: internal error: ZeroDivisionError: float division by zero (details in {out / 'error.log'})"
+    log = (out / "error.log").read_text()
+    assert "Traceback" in log and "def broken" not in log and "broken" in log
