@@ -11,6 +11,7 @@ import dataclasses
 import datetime as _dt
 import hashlib
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -21,6 +22,7 @@ from ..analysis.summary import accuracy
 from ..cases.angle import AngleCases
 from ..config import Suite
 from ..gt.scene import gt_settings
+from ..io.errors import InputError
 from ..io.files import (append_jsonl, file_digest, non_finite_paths, read_jsonl_lines, rewrite_jsonl, source_digest,
                         write_json)
 from ..records.provenance import versions
@@ -45,6 +47,54 @@ def _angle_key(r: dict) -> tuple:
 
 def _image_key(r: dict) -> tuple:
     return (r["decor"], r["envmap"], r["view"])
+
+
+class _OutLock:
+    """``OUT/run.lock`` holding this process's id while it writes into OUT: a second run into the same
+    directory is refused with one line while the first is alive; a lock left by a process that is gone
+    is taken over, with a warning."""
+
+    def __init__(self, out_dir: Path):
+        self.path = Path(out_dir) / "run.lock"
+
+    def __enter__(self):
+        for _ in range(2):
+            try:
+                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                pid = _lock_pid(self.path)
+                if pid is not None and pid != os.getpid() and _alive(pid):
+                    raise InputError(f"{self.path.parent}: another decorval run (pid {pid}) is writing here; "
+                                     f"wait for it, or give this one another --out") from None
+                _progress.resume_warning(f"{self.path}: left by a run that is gone (pid {pid}); taking it over")
+                self.path.unlink(missing_ok=True)
+                continue
+            with os.fdopen(fd, "w") as fh:
+                fh.write(f"{os.getpid()}\n")
+            return self
+        raise InputError(f"{self.path}: cannot take the run's lock")
+
+    def __exit__(self, *exc):
+        if _lock_pid(self.path) == os.getpid():
+            self.path.unlink(missing_ok=True)
+        return False
+
+
+def _lock_pid(path: Path) -> int | None:
+    try:
+        return int(path.read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 class SuiteRunner:
@@ -124,6 +174,10 @@ class SuiteRunner:
         image cases already in the journals are taken from there, not computed again.
         """
         self.out_dir.mkdir(parents=True, exist_ok=True)
+        with _OutLock(self.out_dir):
+            return self._run()
+
+    def _run(self) -> dict:
         self._signature = self.signature()
         done = self._resumable(self.journal_path, _angle_key)
         done_images = self._resumable(self.out_dir / "images.jsonl", _image_key)

@@ -168,3 +168,22 @@ def test_sigterm_writes_the_results_and_exits_143_with_one_line(suite, tmp_path)
     assert not list(out.glob(".tmp-*"))  # no temporary file left behind
     r = subprocess.run(_cmd(suite, out), check=True, cwd=ROOT, capture_output=True, text=True)
     assert json.loads((out / "results.json").read_text())["resumed"]["cases"] >= 8
+
+
+def test_a_second_run_into_the_same_out_is_refused_while_the_first_is_alive(suite, tmp_path, capsys):
+    from validation.cli import main
+    out = tmp_path / "o"
+    out.mkdir()
+    alive = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        (out / "run.lock").write_text(f"{alive.pid}\n")
+        assert main(["run", str(suite), "--out", str(out), "--quiet", "--no-gt-cache"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert f"another decorval run (pid {alive.pid}) is writing here" in err
+        assert not (out / "results.json").exists()
+    finally:
+        alive.kill()
+        alive.wait()
+    # the lock of a process that is gone is taken over, and released at the end
+    assert main(["run", str(suite), "--out", str(out), "--quiet", "--no-gt-cache"]) == 0
+    assert "taking it over" in capsys.readouterr().err and not (out / "run.lock").exists()
