@@ -61,8 +61,26 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM (``timeout``, batch schedulers), raised where the process is, as Ctrl-C's KeyboardInterrupt is."""
 
 
-def _terminate(signum, frame):
-    raise Terminated()
+#: The signals (SIGINT, SIGTERM) that arrived: a render's C++ may wrap the interrupt in an error of its own.
+_SIGNALS = []
+
+
+def _on_signal(signum, frame):
+    _SIGNALS.append(signum)
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def _interrupt_in(exc: BaseException):
+    """The Ctrl-C or SIGTERM an error stands for (drjit wraps one raised inside a render), or None."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    if signal.SIGTERM in _SIGNALS:
+        return Terminated()
+    return KeyboardInterrupt() if signal.SIGINT in _SIGNALS else None
 
 
 def internal_error(exc: BaseException, args) -> int:
@@ -84,30 +102,38 @@ def internal_error(exc: BaseException, args) -> int:
     return EXIT_INTERNAL
 
 
-def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    previous = signal.signal(signal.SIGTERM, _terminate) if threading.current_thread() is threading.main_thread() \
-        else None
-    try:
-        return args.func(args)
-    except Terminated:
+def _interrupted(exc: KeyboardInterrupt) -> int:
+    if isinstance(exc, Terminated):
         print("decorval: terminated (SIGTERM); finished cases are in results.json and its journal", file=sys.stderr)
         return EXIT_TERMINATED
-    except KeyboardInterrupt:
-        print("decorval: interrupted; finished cases are in results.json", file=sys.stderr)
-        return 130
+    print("decorval: interrupted; finished cases are in results.json", file=sys.stderr)
+    return 130
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)} if main_thread else {}
+    _SIGNALS.clear()
+    try:
+        return args.func(args)
+    except KeyboardInterrupt as exc:
+        return _interrupted(exc)
     except (InputError, BackendError) as exc:
         print(f"decorval: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except Exception as exc:
         from ..run.runner import NonFiniteResults
+        interrupt = _interrupt_in(exc)
+        if interrupt is not None:
+            return _interrupted(interrupt)
         if not isinstance(exc, NonFiniteResults):
             return internal_error(exc, args)
         print(f"decorval: error: {exc}", file=sys.stderr)
         return 1
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 if __name__ == "__main__":

@@ -192,3 +192,27 @@ def test_a_bug_is_one_line_exit_70_and_its_traceback_in_the_log(tiny_suite, tmp_
     assert err == f"decorval: internal error: ZeroDivisionError: float division by zero (details in {out / 'error.log'})"
     log = (out / "error.log").read_text()
     assert "Traceback" in log and "def broken" not in log and "broken" in log
+
+
+def test_sigterm_inside_a_render_is_still_a_termination(tiny_suite, tmp_path, monkeypatch, capsys):
+    """drjit turns an exception raised inside a render into a RuntimeError of its own, without the cause:
+    the signal that arrived still decides (143, not an internal error)."""
+    import os
+    import signal
+    import time
+    from validation.cases.angle import AngleCases
+
+    def rendering(self, case):
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)
+        except KeyboardInterrupt:
+            pass
+        raise RuntimeError("drjit.custom(<_RenderOp>): error while performing a custom differentiable operation")
+    monkeypatch.setattr(AngleCases, "record", rendering)
+    out = tmp_path / "out"
+    before = signal.getsignal(signal.SIGTERM)
+    assert main(["run", str(tiny_suite), "--out", str(out), "--quiet"]) == 143
+    assert capsys.readouterr().err.strip().splitlines()[-1].startswith("decorval: terminated (SIGTERM)")
+    assert (out / "results.json").exists() and not (out / "error.log").exists()
+    assert signal.getsignal(signal.SIGTERM) is before  # main puts the handler it found back
