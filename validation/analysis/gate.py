@@ -8,7 +8,8 @@ and the current run (2),
 .. math:: \Delta = e_2 - e_1, \qquad
           z = \frac{\Delta}{\sqrt{s_1^2 + s_2^2 + \epsilon^2}}, \qquad p = \operatorname{erfc}(|z|/\sqrt2),
 
-where :math:`\epsilon` is :data:`RT_FLOOR`, the reproducibility of a float32 real-time value. When
+where :math:`\epsilon = ` :data:`RT_FLOOR` :math:`\cdot\,r/\hat g` is the reproducibility of a float32
+real-time value in units of relative error. When
 both runs used the same GT render (same seed, samples and GT settings: equal records), its noise is
 common to both errors and cancels from :math:`\Delta` but for a second-order term, and
 :math:`s_1^2 + s_2^2` is replaced by :math:`(\Delta\,\sigma/\hat g)^2`: any change of the model is then
@@ -170,9 +171,11 @@ def case_test(base: dict, cur: dict) -> dict:
         out["untestable"] = "the relative error is undefined (a GT luminance that is not positive, or null)"
         return out
     d = c["rel_error"] - b["rel_error"]
-    indep = math.sqrt(b["stderr"] ** 2 + c["stderr"] ** 2 + RT_FLOOR ** 2)
+    # the float32 floor of the model's value, in units of relative error: RT_FLOOR of r, over the GT
+    floor = RT_FLOOR * max(abs(b["rt_luminance"]) / b["gt_luminance"], abs(c["rt_luminance"]) / c["gt_luminance"])
+    indep = math.sqrt(b["stderr"] ** 2 + c["stderr"] ** 2 + floor ** 2)
     if shared:
-        se = math.hypot(d * c["gt_stderr_luminance"] / c["gt_luminance"], RT_FLOOR)
+        se = math.hypot(d * c["gt_stderr_luminance"] / c["gt_luminance"], floor)
     else:
         se = indep
     z = d / se
