@@ -34,6 +34,7 @@ from ..io.maps import DecorMaps
 from .cache import through
 from .scene import envmap_dict, light_dict
 from .sensors import sensor_dict
+from . import passes
 from .plugins import load
 from .variant import mi
 
@@ -135,7 +136,7 @@ def render_gt(r: ImageRender) -> dict:
     tex = texture_dicts(r.decor, r.screen.size)
     bsdf = physical_bsdf_dict(tex, r.conductor, float(r.decor.metallic.max())) if r.physical else None
     scene = load(scene_dict(r, {"type": "moment", "nested": {"type": "direct"}}, tex, bsdf))
-    img = np.array(mi.render(scene, spp=int(r.spp), seed=int(r.seed)), np.float64)
+    img = np.asarray(passes.render(scene, r.spp, r.seed), np.float64)
     m1, m2 = img[..., 4], img[..., 7]  # nested.Y and m2_nested.Y (XYZ; Y is Rec.709 luminance)
     var = np.maximum(m2 - m1 * m1, 0.0) / max(int(r.spp) - 1, 1)
     return {"gt": img[..., :3], "gt_stderr": np.sqrt(var)}
@@ -151,4 +152,4 @@ def render_rt(r: ImageRender, pre) -> np.ndarray:
     tex = texture_dicts(r.decor, r.screen.size)
     scene = load(scene_dict(r, {"type": "decor_rt"}, tex))
     scene.integrator().attach(pre, {k: load(tex[k]) for k in MODEL_TEXTURES}, r.lights)
-    return np.array(mi.render(scene, spp=int(r.spp), seed=int(r.seed)), np.float64)[..., :3]
+    return np.asarray(passes.render(scene, r.spp, r.seed), np.float64)[..., :3]

@@ -48,6 +48,7 @@ from realtime_model.tone_mapping import luminance
 from ..io.files import file_digest
 from ..records.angle import GTRecord
 from .cache import through
+from . import passes
 from .plugins import load
 from .variant import mi
 
@@ -177,7 +178,7 @@ def render_case(emitter: dict, bsdf: dict, theta_deg: float, phi_deg: float, spp
     """Render one angle case (env map plus optional punctual ``lights``) and reduce it (module docstring)."""
     t0 = time.perf_counter()
     scene = load(scene_dict(emitter, bsdf, theta_deg, phi_deg, spp, pixels, seed, lights))
-    img = np.array(mi.render(scene, spp=int(spp), seed=int(seed)))
+    img = passes.render(scene, spp, seed)
     if not np.all(np.isfinite(img)):
         raise FloatingPointError(f"GT render has non-finite pixels at theta={theta_deg}, phi={phi_deg}")
     mean, se, y, se_y = reduce_image(img)
