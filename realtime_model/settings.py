@@ -40,10 +40,17 @@ key                        default    meaning
 
 The ``ldr`` and ``display`` groups are described in :mod:`.inverse_tone_mapping`
 and :mod:`.tone_mapping`.
+
+Every value is checked when the settings are built, with bounds from what the code can compute: the
+integers have the ranges their errors name, and every float is finite, the two exposures in
+[-40, 40] EV (:data:`EV_RANGE`: 2^EV stays far inside float32), ``specular.lod_bias`` in [-16, 16],
+``ldr.boost`` in [0, 1e6], ``ldr.exponent`` in (0, 100], ``ldr.base`` in (0, 1e6] and
+``display.white`` in [0, 1e12].
 """
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 SH_WINDOWS = ("none", "hanning", "lanczos")
@@ -110,9 +117,7 @@ class SpecularSettings:
     def __post_init__(self):
         _int_range("specular.samples", self.samples, 1, 65536)
         _choice("specular.sequence", self.sequence, SEQUENCES)
-        if isinstance(self.lod_bias, bool) or not isinstance(self.lod_bias, (int, float)):
-            raise ValueError(f"specular.lod_bias = {self.lod_bias!r}: a number")
-        object.__setattr__(self, "lod_bias", float(self.lod_bias))
+        object.__setattr__(self, "lod_bias", _number("specular.lod_bias", self.lod_bias, *LOD_BIAS_RANGE))
         _choice("specular.lod_formula", self.lod_formula, LOD_FORMULAS)
 
 
@@ -132,12 +137,18 @@ class LUTSettings:
         _choice("lut.filter", self.filter, LUT_FILTERS)
 
 
-def _number(name, value, lo=None, positive=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
-        raise ValueError(f"{name} = {value!r}: a number")
-    if (positive and value <= 0) or (lo is not None and value < lo):
-        raise ValueError(f"{name} = {value!r}: a number {'> 0' if positive else f'>= {lo}'}")
+def _number(name, value, lo, hi, lo_open=False):
+    """``value`` as a float if it is a finite number in ``[lo, hi]`` (``(lo, hi]`` if ``lo_open``)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{name} = {value!r}: a finite number in {'(' if lo_open else '['}{lo:g}, {hi:g}]")
+    if value > hi or value < lo or (lo_open and value == lo):
+        raise ValueError(f"{name} = {value!r}: a number in {'(' if lo_open else '['}{lo:g}, {hi:g}]")
     return float(value)
+
+
+#: Bounds of the float knobs: beyond them no display or capture is meant, and 2^EV or Y^n leave float32.
+EV_RANGE = (-40.0, 40.0)
+LOD_BIAS_RANGE = (-16.0, 16.0)
 
 
 @dataclass(frozen=True)
@@ -153,12 +164,12 @@ class LDRSettings:
     def __post_init__(self):
         if not isinstance(self.capture, bool):
             raise ValueError(f"ldr.capture = {self.capture!r}: true or false")
-        object.__setattr__(self, "exposure_ev", _number("ldr.exposure_ev", self.exposure_ev))
+        object.__setattr__(self, "exposure_ev", _number("ldr.exposure_ev", self.exposure_ev, *EV_RANGE))
         _int_range("ldr.bits", self.bits, 1, 16)
         _choice("ldr.itmo", self.itmo, ITMO_OPERATORS)
-        object.__setattr__(self, "boost", _number("ldr.boost", self.boost, lo=0.0))
-        object.__setattr__(self, "exponent", _number("ldr.exponent", self.exponent, positive=True))
-        object.__setattr__(self, "base", _number("ldr.base", self.base, positive=True))
+        object.__setattr__(self, "boost", _number("ldr.boost", self.boost, 0.0, 1e6))
+        object.__setattr__(self, "exponent", _number("ldr.exponent", self.exponent, 0.0, 100.0, lo_open=True))
+        object.__setattr__(self, "base", _number("ldr.base", self.base, 0.0, 1e6, lo_open=True))
 
 
 @dataclass(frozen=True)
@@ -169,8 +180,8 @@ class DisplaySettings:
 
     def __post_init__(self):
         _choice("display.operator", self.operator, DISPLAY_OPERATORS)
-        object.__setattr__(self, "exposure_ev", _number("display.exposure_ev", self.exposure_ev))
-        object.__setattr__(self, "white", _number("display.white", self.white, lo=0.0))
+        object.__setattr__(self, "exposure_ev", _number("display.exposure_ev", self.exposure_ev, *EV_RANGE))
+        object.__setattr__(self, "white", _number("display.white", self.white, 0.0, 1e12))
 
 
 @dataclass(frozen=True)

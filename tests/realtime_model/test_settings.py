@@ -1,5 +1,6 @@
 """The knobs: parsing and validation, and that each moves the result the way theory says."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -38,11 +39,17 @@ def test_parse_value(key, text, value):
                                       ({"specular.nope": 1}, "specular.nope: unknown setting"),
                                       ({"ldr.bits": 0}, "ldr.bits = 0: an integer 1..16"),
                                       ({"ldr.itmo": "banterle"}, "allowed: iorns_rhee, none"),
-                                      ({"ldr.base": 0.0}, "ldr.base = 0.0: a number > 0"),
+                                      ({"ldr.base": 0.0}, "ldr.base = 0.0: a number in (0, 1e+06]"),
+                                      ({"specular.lod_bias": float("inf")}, "lod_bias = inf: a finite number"),
+                                      ({"specular.lod_bias": float("nan")}, "lod_bias = nan: a finite number"),
+                                      ({"ldr.exposure_ev": 1e308}, "exposure_ev = 1e+308: a number in [-40, 40]"),
+                                      ({"display.exposure_ev": -41}, "exposure_ev = -41: a number in [-40, 40]"),
+                                      ({"ldr.boost": 1e300}, "boost = 1e+300: a number in [0, 1e+06]"),
+                                      ({"ldr.exponent": float("-inf")}, "exponent = -inf: a finite number"),
                                       ({"display.operator": "aces"}, "allowed: reinhard, clamp"),
-                                      ({"display.white": -1}, "display.white = -1: a number >= 0.0")])
+                                      ({"display.white": -1}, "display.white = -1: a number in [0, 1e+12]")])
 def test_bad_settings_name_the_key(flat, msg):
-    with pytest.raises(ValueError, match=msg.replace(".", r"\.")):
+    with pytest.raises(ValueError, match=re.escape(msg)):
         RealtimeSettings().with_overrides(flat)
 
 
