@@ -11,7 +11,8 @@ Modules:
   :mod:`.materials` (``[[materials]]`` and their ``physical`` tables; :func:`conductor_names`)
   and :mod:`.decors` (``[[decors]]``, ``[images]``);
 - :mod:`.vary`: the ``--set``/``--vary``/``--target`` parsers;
-- :mod:`.names`: the names a suite may use for procedural decors and views.
+- :mod:`.names`: the names a suite may use for procedural decors and views;
+- :mod:`.bounds`: the bounds of every number, and why each is where it is.
 
 Every value is checked here, before anything is rendered (env maps and decor map folders are
 read while parsing); nothing here holds state between calls.
@@ -19,9 +20,18 @@ read while parsing); nothing here holds state between calls.
 May import: :mod:`validation.io`, :mod:`validation.records` (the vocabulary of results) and
 :mod:`realtime_model` (its settings, materials and lights); never mitsuba.
 """
-from .materials import conductor_names
-from .specs import Case, DecorSpec, EnvmapSpec, ImagesSpec, PhysicalSpec, Suite, SuiteError
-from .suite import load_suite
+import importlib
 
-__all__ = ("Case", "DecorSpec", "EnvmapSpec", "ImagesSpec", "PhysicalSpec", "Suite", "SuiteError",
-           "conductor_names", "load_suite")
+#: Where each name of the package lives. They are imported when first used (PEP 562), so that the command
+#: line can read :mod:`.bounds` (argument checks) without importing drjit before its libLLVM check.
+_WHERE = {"Case": ".specs", "DecorSpec": ".specs", "EnvmapSpec": ".specs", "ImagesSpec": ".specs",
+          "PhysicalSpec": ".specs", "Suite": ".specs", "SuiteError": ".specs", "conductor_names": ".materials",
+          "load_suite": ".suite"}
+
+__all__ = tuple(_WHERE)
+
+
+def __getattr__(name):
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(_WHERE[name], __name__), name)

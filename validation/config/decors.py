@@ -6,7 +6,8 @@ renders; the procedural decors are made later (:mod:`validation.cases.decor`).
 from __future__ import annotations
 
 from ..io.errors import InputError
-from .checks import beside, number, pair_m, required, rgb, string, tables, unknown_keys
+from . import bounds as B
+from .checks import beside, check_name, number, pair_m, required, rgb, shown, string, tables, unknown_keys
 from .materials import conductor_names
 from .names import PROCEDURAL_DECORS, VIEW_NAMES
 from .specs import DecorSpec, ImagesSpec, SuiteError
@@ -19,7 +20,7 @@ def load_decors(items, f) -> dict:
         unknown_keys(d, {"name", "procedural", "resolution", "seed", "maps", "repeat_m", "height_scale_m",
                          "base_color", "roughness", "metallic", "conductor"}, f, k)
         required(d, ("name",), f, k)
-        name = string(d["name"], f, k + "name")
+        name = check_name(d["name"], f, k + "name")
         if ("procedural" in d) == ("maps" in d):
             raise SuiteError(f"{f}: {k[:-1]}: give exactly one of procedural "
                              f"(one of {', '.join(PROCEDURAL_DECORS)}) or maps (a folder)")
@@ -28,7 +29,7 @@ def load_decors(items, f) -> dict:
         if cond is not None:
             cond = string(cond, f, k + "conductor")
             if cond not in conductor_names():
-                raise SuiteError(f"{f}: {k}conductor = {cond!r}: not a measured conductor of Mitsuba")
+                raise SuiteError(f"{f}: {k}conductor = {shown(cond)}: not a measured conductor of Mitsuba")
         out[name] = (_procedural(d, name, cond, f, k) if "procedural" in d
                      else _folder(d, name, uniform, cond, f, k))
     return out
@@ -49,9 +50,9 @@ def _procedural(d: dict, name: str, cond, f, k) -> DecorSpec:
     """A procedural decor (its maps are made when rendered)."""
     proc = string(d["procedural"], f, k + "procedural")
     if proc not in PROCEDURAL_DECORS:
-        raise SuiteError(f"{f}: {k}procedural = {proc!r}: allowed: {', '.join(PROCEDURAL_DECORS)}")
+        raise SuiteError(f"{f}: {k}procedural = {shown(proc)}: allowed: {', '.join(PROCEDURAL_DECORS)}")
     res = int(number(d.get("resolution", 256), f, k + "resolution", 8, 4096, integer=True))
-    seed = int(number(d.get("seed", 1), f, k + "seed", 0, integer=True))
+    seed = int(number(d.get("seed", 1), f, k + "seed", 0, B.MAX_SEED, integer=True))
     return DecorSpec(name, proc, res, seed, conductor=cond)
 
 
@@ -60,10 +61,10 @@ def _folder(d: dict, name: str, uniform: tuple, cond, f, k) -> DecorSpec:
     from ..io.maps import load_maps
     folder = beside(string(d["maps"], f, k + "maps"), f)
     if not folder.is_dir():
-        raise SuiteError(f"{f}: {k}maps = {d['maps']!r}: no such folder ({folder})")
-    rep = pair_m(d.get("repeat_m", [0.3, 0.3]), f, k + "repeat_m", "[u, v]", 1e-4)
+        raise SuiteError(f"{f}: {k}maps = {shown(d['maps'])}: no such folder ({folder})")
+    rep = pair_m(d.get("repeat_m", [0.3, 0.3]), f, k + "repeat_m", "[u, v]", *B.REPEAT_RANGE_M)
     hs = d.get("height_scale_m")
-    hs = None if hs is None else float(number(hs, f, k + "height_scale_m", 0.0))
+    hs = None if hs is None else float(number(hs, f, k + "height_scale_m", 0.0, B.MAX_HEIGHT_SCALE_M))
     spec = DecorSpec(name, None, 256, 1, folder, rep, hs, uniform, cond)
     try:  # read the maps now: sizes, channels, missing values
         load_maps(spec.maps, spec.name, spec.repeat_m, dict(spec.uniform), spec.height_scale_m)
@@ -91,14 +92,14 @@ def load_images(tab, decors: dict, envs: list, f):
                              f"(allowed: {', '.join(allowed)})")
         bad = [x for x in v if x not in allowed]
         if bad:
-            raise SuiteError(f"{f}: images.{key}: {bad[0]!r} is not one of {', '.join(allowed)}")
+            raise SuiteError(f"{f}: images.{key}: {shown(bad[0])} is not one of {', '.join(allowed)}")
         return tuple(v)
     ds = names("decors", list(dict.fromkeys([*decors, *PROCEDURAL_DECORS])), "decors")
     specs = tuple(decors[d] if d in decors else DecorSpec(d, d) for d in ds)
     ev = names("envmaps", [e.name for e in envs], "[[envmaps]] names")
     vw = names("views", list(VIEW_NAMES), "named views")
     width = int(number(tab.get("width", 96), f, "images.width", 8, 4096, integer=True))
-    spp = int(number(tab.get("spp", 256), f, "images.spp", 2, integer=True))
-    ts = pair_m(tab.get("table_size_m", [1.2, 0.7]), f, "images.table_size_m", "[width, depth]", 0.01)
+    spp = int(number(tab.get("spp", 256), f, "images.spp", 2, B.MAX_SPP, integer=True))
+    ts = pair_m(tab.get("table_size_m", [1.2, 0.7]), f, "images.table_size_m", "[width, depth]", *B.TABLE_RANGE_M)
     target = float(number(tab.get("noise_target", 0.05), f, "images.noise_target", 1e-4, 1.0))
     return ImagesSpec(specs, tuple(e for e in envs if e.name in ev), vw, width, spp, ts, target)

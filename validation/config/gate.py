@@ -14,7 +14,8 @@ carries the rules it is gated by.
 """
 from __future__ import annotations
 
-from .checks import number, unknown_keys
+from .bounds import MAX_TOLERANCE_PP
+from .checks import number, shown, unknown_keys
 from .specs import SuiteError
 
 
@@ -31,10 +32,10 @@ def load_gate(tab, f, names) -> dict | None:
     if "alpha" in tab:
         a = float(number(tab["alpha"], f, "gate.alpha", 0.0, 1.0, hi_open=True))
         if a <= 0:
-            raise SuiteError(f"{f}: gate.alpha = {a!r}: must be in (0, 1)")
+            raise SuiteError(f"{f}: gate.alpha = {shown(a)}: must be in (0, 1)")
         out["alpha"] = a
     if "tolerance_pp" in tab:
-        out["tolerance_pp"] = float(number(tab["tolerance_pp"], f, "gate.tolerance_pp", 0.0))
+        out["tolerance_pp"] = float(number(tab["tolerance_pp"], f, "gate.tolerance_pp", 0.0, MAX_TOLERANCE_PP))
     if "pixel_fraction" in tab:
         out["pixel_fraction"] = float(number(tab["pixel_fraction"], f, "gate.pixel_fraction", 0.0, 1.0, hi_open=True))
     if "materials" in tab:
@@ -42,5 +43,6 @@ def load_gate(tab, f, names) -> dict | None:
         if not isinstance(mats, dict):
             raise SuiteError(f"{f}: gate.materials: expected a table [gate.materials] of name = tolerance_pp")
         unknown_keys(mats, set(names), f, "gate.materials.")
-        out["materials"] = {k: float(number(v, f, f"gate.materials.{k}", 0.0)) for k, v in mats.items()}
+        out["materials"] = {k: float(number(v, f, f"gate.materials.{k}", 0.0, MAX_TOLERANCE_PP))
+                            for k, v in mats.items()}
     return out

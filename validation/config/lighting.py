@@ -7,7 +7,8 @@ from __future__ import annotations
 from realtime_model.lights import PointLight, SpotLight
 
 from ..io.errors import InputError
-from .checks import beside, boolean, number, required, string, tables, unknown_keys, vec3
+from . import bounds as B
+from .checks import beside, boolean, check_name, number, required, shown, string, tables, unknown_keys, vec3
 from .specs import EnvmapSpec, SuiteError
 
 
@@ -19,24 +20,29 @@ def load_lights(items, f) -> dict:
         allowed = {"name", "type", "position", "intensity"} | ({"target", "cutoff_angle", "beam_width"}
                                                                if kind == "spot" else set())
         if kind not in ("spot", "point"):
-            raise SuiteError(f"{f}: {k}type = {kind!r}: allowed: spot, point")
+            raise SuiteError(f"{f}: {k}type = {shown(kind)}: allowed: spot, point")
         unknown_keys(t, allowed, f, k)
         required(t, ("name", "position", "intensity") + (("target",) if kind == "spot" else ()), f, k)
-        name = string(t["name"], f, k + "name")
-        pos = vec3(t["position"], f, k + "position")
-        if pos[2] <= 0:
-            raise SuiteError(f"{f}: {k}position = {list(pos)}: the light must be above the decor (z > 0)")
-        I = vec3(t["intensity"], f, k + "intensity", lo=0.0)
+        name = check_name(t["name"], f, k + "name")
+        pos = vec3(t["position"], f, k + "position", -B.MAX_COORD_M, B.MAX_COORD_M)
+        if pos[2] < B.MIN_LIGHT_Z_M:
+            raise SuiteError(f"{f}: {k}position = {list(pos)}: the light must be above the decor "
+                             f"(z >= {B.MIN_LIGHT_Z_M:g} m)")
+        I = vec3(t["intensity"], f, k + "intensity", 0.0, B.MAX_INTENSITY)
         out[name] = PointLight(pos, I) if kind == "point" else _spot(t, pos, I, f, k)
     return out
 
 
 def _spot(t: dict, pos: tuple, I: tuple, f, k) -> SpotLight:
     """The spot-only keys of one light (``k`` its prefix); Mitsuba's defaults where absent."""
-    cutoff = float(number(t.get("cutoff_angle", 20.0), f, k + "cutoff_angle", 0.0, 90.0, hi_open=True))
+    cutoff = float(number(t.get("cutoff_angle", 20.0), f, k + "cutoff_angle", B.MIN_CUTOFF_DEG, 90.0, hi_open=True))
     beam = t.get("beam_width")
-    beam = None if beam is None else float(number(beam, f, k + "beam_width", 0.0, cutoff, hi_open=True))
-    return SpotLight(pos, vec3(t["target"], f, k + "target"), I, cutoff, beam)
+    beam = None if beam is None else float(number(beam, f, k + "beam_width", 0.0, round(cutoff - B.MIN_RAMP_DEG, 9)))
+    target = vec3(t["target"], f, k + "target", -B.MAX_COORD_M, B.MAX_COORD_M)
+    if sum((a - b) ** 2 for a, b in zip(target, pos)) < B.MIN_SPOT_AXIS_M ** 2:
+        raise SuiteError(f"{f}: {k}target = {list(target)}: must be at least {B.MIN_SPOT_AXIS_M:g} m from the "
+                         f"position (the spot's axis)")
+    return SpotLight(pos, target, I, cutoff, beam)
 
 
 def load_envmaps(items, lights: dict, f) -> list:
@@ -51,7 +57,7 @@ def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:
     required(e, ("name", "file"), f, k)
     file = beside(string(e["file"], f, k + "file"), f)
     if not file.is_file():
-        raise SuiteError(f"{f}: {k}file = {e['file']!r}: no such file ({file})")
+        raise SuiteError(f"{f}: {k}file = {shown(e['file'])}: no such file ({file})")
     clamp = boolean(e.get("clamp_bad_pixels", False), f, k + "clamp_bad_pixels")
     try:  # read it now: a bad map must not stop a run an hour in
         read_envmap(file, clamp)
@@ -59,8 +65,8 @@ def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:
         raise SuiteError(f"{f}: {k}file: {exc}") from None
     names = e.get("lights", [])
     if not isinstance(names, list) or any(n not in lights for n in names):
-        raise SuiteError(f"{f}: {k}lights = {names!r}: expected a list of [[lights]] names "
+        raise SuiteError(f"{f}: {k}lights = {shown(names)}: expected a list of [[lights]] names "
                          f"(defined: {', '.join(lights) or 'none'})")
-    return EnvmapSpec(string(e["name"], f, k + "name"), file,
-                      float(number(e.get("rotation_deg", 0.0), f, k + "rotation_deg")),
+    return EnvmapSpec(check_name(e["name"], f, k + "name"), file,
+                      float(number(e.get("rotation_deg", 0.0), f, k + "rotation_deg", -B.MAX_TURN_DEG, B.MAX_TURN_DEG)),
                       tuple(lights[n] for n in names), clamp)

@@ -10,7 +10,8 @@ from pathlib import Path
 
 from realtime_model.pipeline import Material
 
-from .checks import number, required, rgb, string, tables, unknown_keys, vec3
+from .bounds import ETA_RANGE, K_RANGE
+from .checks import check_name, number, required, rgb, shown, string, tables, unknown_keys, vec3
 from .specs import PhysicalSpec, SuiteError
 
 
@@ -30,7 +31,7 @@ def load_materials(items, f) -> tuple:
         unknown_keys(m, {"name", "base_color", "roughness", "metallic", "physical"}, f, k)
         required(m, ("name", "base_color", "roughness", "metallic"), f, k)
         bc = rgb(m["base_color"], f, k + "base_color")
-        mats.append(Material(string(m["name"], f, k + "name"), bc,
+        mats.append(Material(check_name(m["name"], f, k + "name"), bc,
                              float(number(m["roughness"], f, k + "roughness", 0.0, 1.0)),
                              float(number(m["metallic"], f, k + "metallic", 0.0, 1.0))))
         specs.append((mats[-1].name, load_physical(m.get("physical"), mats[-1].metallic, f, k + "physical")))
@@ -42,7 +43,7 @@ def load_physical(tab, metallic: float, f, key):
     if tab is None:
         return PhysicalSpec() if metallic == 0.0 else None
     if not isinstance(tab, dict):
-        raise SuiteError(f"{f}: {key} = {tab!r}: expected a table such as {{ conductor = \"Cr\" }}")
+        raise SuiteError(f"{f}: {key} = {shown(tab)}: expected a table such as {{ conductor = \"Cr\" }}")
     unknown_keys(tab, {"ior", "conductor", "eta", "k"}, f, key + ".")
     ior = float(number(tab.get("ior", 1.5), f, key + ".ior", 1.0, 4.0))
     cond = tab.get("conductor")
@@ -50,7 +51,7 @@ def load_physical(tab, metallic: float, f, key):
         cond = string(cond, f, key + ".conductor")
         names = conductor_names()
         if cond not in names:
-            raise SuiteError(f"{f}: {key}.conductor = {cond!r}: not a measured conductor of Mitsuba "
+            raise SuiteError(f"{f}: {key}.conductor = {shown(cond)}: not a measured conductor of Mitsuba "
                              f"(e.g. {', '.join(n for n in ('Al', 'Ag', 'Au', 'Cr', 'Cu', 'W') if n in names)})")
     eta = k = None
     if ("eta" in tab) != ("k" in tab):
@@ -58,8 +59,8 @@ def load_physical(tab, metallic: float, f, key):
     if "eta" in tab:
         if cond is not None:
             raise SuiteError(f"{f}: {key}: give either conductor or eta and k, not both")
-        eta = vec3(tab["eta"], f, key + ".eta", lo=0.0)
-        k = vec3(tab["k"], f, key + ".k", lo=0.0)
+        eta = vec3(tab["eta"], f, key + ".eta", *ETA_RANGE)
+        k = vec3(tab["k"], f, key + ".k", *K_RANGE)
     spec = PhysicalSpec(ior, cond, eta, k)
     if metallic > 0.0 and not spec.has_conductor:
         raise SuiteError(f"{f}: {key}: metallic = {metallic:g} needs conductor (a name) or eta and k")

@@ -4,7 +4,8 @@ from __future__ import annotations
 from realtime_model.pipeline import RealtimeSettings
 
 from ..io.errors import InputError
-from .checks import boolean, number, required, string, unknown_keys
+from .bounds import MAX_SEED, MAX_SPP, MAX_THETA_DEG, MAX_TURN_DEG
+from .checks import boolean, check_name, number, required, shown, unknown_keys
 from .specs import SuiteError
 from .vary import parse_vary
 
@@ -18,17 +19,17 @@ def load_top_level(data: dict, f) -> dict:
                         "settings", "envmaps", "lights", "materials", "sweep", "decors", "images", "stability",
                         "gate"}, f, "")
     required(data, ("name", "spp", "envmaps", "materials", "sweep"), f, "")
-    name = string(data["name"], f, "name")
-    spp = number(data["spp"], f, "spp", lo=2, integer=True)
+    name = check_name(data["name"], f, "name")
+    spp = number(data["spp"], f, "spp", lo=2, hi=MAX_SPP, integer=True)
     gt_pixels = number(data.get("gt_pixels", 32), f, "gt_pixels", lo=4, hi=1024, integer=True)
-    gt_seed = number(data.get("gt_seed", 0), f, "gt_seed", lo=0, hi=2 ** 31 - 1, integer=True)
+    gt_seed = number(data.get("gt_seed", 0), f, "gt_seed", lo=0, hi=MAX_SEED, integer=True)
     ladder = boolean(data.get("ladder", True), f, "ladder")
     cross_check = boolean(data.get("cross_check", True), f, "cross_check")
     stability = boolean(data.get("stability", False), f, "stability")
     physical = boolean(data.get("physical", True), f, "physical")
     pareto = data.get("pareto", [])
     if not isinstance(pareto, list) or not all(isinstance(x, str) for x in pareto):
-        raise SuiteError(f"{f}: pareto = {pareto!r}: expected a list of \"KEY=V1,V2,...\" strings")
+        raise SuiteError(f"{f}: pareto = {shown(pareto)}: expected a list of \"KEY=V1,V2,...\" strings")
     try:
         pareto = tuple((k, tuple(v)) for k, v in parse_vary(pareto))
     except InputError as exc:  # the same syntax as --vary, reported as the suite's key
@@ -43,12 +44,11 @@ def load_sweep(sw, f) -> tuple:
         raise SuiteError(f"{f}: sweep: expected a table [sweep]")
     unknown_keys(sw, {"theta_deg", "phi_deg"}, f, "sweep.")
     angles = {}
-    for key, hi in (("theta_deg", 90.0), ("phi_deg", None)):
+    for key, lo, hi in (("theta_deg", 0.0, MAX_THETA_DEG), ("phi_deg", -MAX_TURN_DEG, MAX_TURN_DEG)):
         v = sw.get(key, [0.0] if key == "phi_deg" else None)
         if not isinstance(v, list) or not v:
             raise SuiteError(f"{f}: sweep.{key}: expected a non-empty list of degrees")
-        angles[key] = tuple(float(number(a, f, f"sweep.{key}", 0.0 if hi else None, hi, hi_open=True))
-                            for a in v)
+        angles[key] = tuple(float(number(a, f, f"sweep.{key}", lo, hi)) for a in v)
     return angles["theta_deg"], angles["phi_deg"]
 
 

@@ -72,6 +72,7 @@ from .materials import load_materials
 from .gate import load_gate
 from .options import load_settings, load_sweep, load_top_level
 from .specs import Suite, SuiteError
+from .vary import check_combinations
 
 
 def load_suite(path) -> Suite:
@@ -91,6 +92,7 @@ def load_suite(path) -> Suite:
     unique_names("materials", mats, path)
     theta_deg, phi_deg = load_sweep(data["sweep"], path)
     settings = load_settings(data.get("settings", {}), path)
+    check_combinations(settings, top["pareto"], f"{path}: pareto")
     decors = load_decors(data.get("decors", []), path)
     images = load_images(data.get("images"), decors, envs, path)
     gate = load_gate(data.get("gate"), path, [m.name for m in mats] + [getattr(d, "name", d) for d in images.decors]
