@@ -47,9 +47,13 @@ from realtime_model import pipeline as _pipe
 from realtime_model import sh_irradiance as _sh
 from realtime_model._dr import Array3f, ArrayXf, Float, UInt32, dr
 
-from ..io.errors import InputError
+from ..io.errors import InputError, shown
 from ..records.bench import BENCH_SCHEMA, SEED_FORWARD_4K_MS, SEED_SIZES, SEED_TABLE_1, STAGES
 from ..records.provenance import versions
+
+
+#: The tallest map the bench makes (8192 x 4096 RGB float32 is 400 MB, and each stage holds a few copies).
+MAX_BENCH_HEIGHT = 4096
 
 
 def parse_sizes(text: str) -> list:
@@ -58,9 +62,10 @@ def parse_sizes(text: str) -> list:
         try:
             w, h = (int(x) for x in item.lower().split("x"))
         except ValueError:
-            raise InputError(f"--sizes {text!r}: expected WxH[,WxH...], e.g. 1024x512,2048x1024") from None
-        if w != 2 * h or h < 4:
-            raise InputError(f"--sizes {item!r}: an equirect map is W x H with W = 2H and H >= 4")
+            raise InputError(f"--sizes {shown(text)}: expected WxH[,WxH...], e.g. 1024x512,2048x1024") from None
+        if w != 2 * h or not 4 <= h <= MAX_BENCH_HEIGHT:
+            raise InputError(f"--sizes {shown(item)}: an equirect map is W x H with W = 2H and 4 <= H <= "
+                             f"{MAX_BENCH_HEIGHT}")
         out.append((w, h))
     return out
 

@@ -39,6 +39,7 @@ from realtime_model import BackendError  # no drjit import: safe before the libL
 
 from ..io.errors import InputError
 from . import baseline, bench, compare, decompose, report, run, sh, sweep
+from .common import Parser
 
 EXIT_BAD_INPUT = 2
 #: Exit status after SIGTERM (128 + 15, as a shell reports a process the signal ended).
@@ -50,8 +51,8 @@ COMMANDS = (run, compare, baseline, report, sh, sweep, bench, decompose)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="decorval", description="Validate real-time IBL of decor against Mitsuba 3 GT.")
-    sub = p.add_subparsers(dest="command", required=True)
+    p = Parser(prog="decorval", description="Validate real-time IBL of decor against Mitsuba 3 GT.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
     for cmd in COMMANDS:
         cmd.add_parser(sub)
     return p
@@ -110,8 +111,18 @@ def _interrupted(exc: KeyboardInterrupt) -> int:
     return 130
 
 
+def _bad_input(exc: Exception) -> int:
+    """Bad input: its message on one line (a newline a value brought in is shown as ``\\n``), exit 2."""
+    msg = str(exc).replace("\r", "\\r").replace("\n", "\\n")
+    print(f"decorval: error: {msg if len(msg) <= 2000 else msg[:2000] + ' [...]'}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except InputError as exc:
+        return _bad_input(exc)
     main_thread = threading.current_thread() is threading.main_thread()
     previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)} if main_thread else {}
     _SIGNALS.clear()
@@ -120,8 +131,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt as exc:
         return _interrupted(exc)
     except (InputError, BackendError) as exc:
-        print(f"decorval: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _bad_input(exc)
     except Exception as exc:
         from ..run.runner import NonFiniteResults
         interrupt = _interrupt_in(exc)

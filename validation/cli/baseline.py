@@ -10,7 +10,6 @@ message that says why the new numbers are right.
 from __future__ import annotations
 
 import gzip
-import json
 import re
 import shutil
 import sys
@@ -61,12 +60,12 @@ def accept(run_dir, root="reports/baselines") -> Path:
 
 
 def _copy(run_dir: Path, data: dict, dest: Path, suite: str) -> Path:
-    from ..io.files import atomic_write, write_json
+    from ..io.files import atomic_write, json_text, write_json
     tmp = dest.with_name(dest.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     (tmp / "images").mkdir(parents=True)
     # compact and gzipped: a nightly suite's results are ~20 MB as written, a tenth of it so
-    atomic_write(tmp / "results.json.gz", gzip.compress(json.dumps(data, separators=(",", ":")).encode(), mtime=0))
+    atomic_write(tmp / "results.json.gz", gzip.compress(json_text(data, separators=(",", ":")).encode(), mtime=0))
     for im in data.get("images", []):
         for k in IMAGE_FILES:
             target = tmp / im["files"][k]

@@ -4,7 +4,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..io.errors import InputError
+from ..io.errors import InputError, shown
+from .common import bounded
 
 
 def add_parser(sub) -> None:
@@ -12,7 +13,8 @@ def add_parser(sub) -> None:
     b.add_argument("--sizes", default="1024x512,2048x1024,4096x2048", help="env map sizes WxH, comma-separated")
     b.add_argument("--backend", default="llvm", choices=("llvm", "cuda"))
     b.add_argument("--samples", default="8,32,128", help="filtered samples of the forward pass, comma-separated")
-    b.add_argument("--repeats", type=int, default=7, help="timed calls per stage after the warm-up")
+    b.add_argument("--repeats", type=bounded(1, 1000, integer=True), default=7,
+                   help="timed calls per stage after the warm-up")
     b.add_argument("--out", required=True)
     b.add_argument("--quiet", action="store_true")
     b.set_defaults(func=main)
@@ -28,9 +30,9 @@ def main(args) -> int:
         try:
             samples.append(int(x))
         except ValueError:
-            raise InputError(f"--samples {args.samples!r}: expected integers, e.g. 8,32,128") from None
-    if args.repeats < 1:
-        raise InputError(f"--repeats {args.repeats}: at least 1")
+            samples.append(0)
+        if not 1 <= samples[-1] <= 65536:
+            raise InputError(f"--samples {shown(args.samples)}: expected integers in [1, 65536], e.g. 8,32,128")
     from realtime_model import _dr
     if args.backend != _dr.BACKEND:  # the array types are fixed at import: run the bench in a fresh process
         if not _dr.backend_available(args.backend):

@@ -1,7 +1,11 @@
 """What the sub-commands share: the GT cache of ``--gt-cache``/``--no-gt-cache`` and its closing line."""
 from __future__ import annotations
 
+import argparse
+import math
 import sys
+
+from ..io.errors import InputError, shown
 
 
 def gt_cache(args):
@@ -28,3 +32,27 @@ def add_gt_cache_args(sp) -> None:
 def add_set_arg(sp) -> None:
     sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a real-time setting, e.g. specular.samples=64 (repeatable)")
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: a bad argument is an :class:`InputError` (one line, exit 2), not usage text."""
+
+    def error(self, message):
+        raise InputError(f"{self.prog}: {' '.join(message.split())} (see {self.prog} --help)")
+
+
+def bounded(lo: float, hi: float, integer: bool = False, lo_open: bool = False, hi_open: bool = False):
+    """An argparse ``type``: a finite number (an integer if ``integer``) within ``lo`` and ``hi``."""
+    lo_t, hi_t = (str(int(lo)), str(int(hi))) if integer else (f"{lo:g}", f"{hi:g}")
+    rng = f"{'(' if lo_open else '['}{lo_t}, {hi_t}{')' if hi_open else ']'}"
+
+    def parse(text: str):
+        try:
+            v = int(text) if integer else float(text)
+        except ValueError:
+            v = None
+        if v is None or not math.isfinite(v) or v < lo or v > hi or (lo_open and v == lo) or (hi_open and v == hi):
+            raise argparse.ArgumentTypeError(f"{shown(text)}: expected {'an integer' if integer else 'a number'} "
+                                             f"in {rng}")
+        return v
+    return parse

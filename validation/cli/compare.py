@@ -16,7 +16,9 @@ import math
 import sys
 from pathlib import Path
 
+from ..config.bounds import MAX_TOLERANCE_PP
 from ..io.errors import InputError
+from .common import bounded
 
 #: How many failing cases the command names on stderr (the diff names all).
 SHOWN = 20
@@ -38,9 +40,9 @@ def add_parser(sub) -> None:
 
 def add_gate_args(sp) -> None:
     """The options ``compare`` shares with ``run --baseline``."""
-    sp.add_argument("--alpha", type=float, default=None,
+    sp.add_argument("--alpha", type=bounded(0.0, 1.0, lo_open=True, hi_open=True), default=None,
                     help="false-alarm rate of the whole suite (default: the suite's [gate] alpha, or 0.01)")
-    sp.add_argument("--tolerance", type=float, default=None, metavar="PP",
+    sp.add_argument("--tolerance", type=bounded(0.0, MAX_TOLERANCE_PP), default=None, metavar="PP",
                     help="practical tolerance in percentage points of |relative error| (default: the suite's "
                          "[gate] tolerance_pp, or 0.005)")
     sp.add_argument("--json", metavar="FILE", help="also write the diff as JSON")
@@ -77,8 +79,9 @@ def _read_pair(bp: Path, cp: Path):
 def _check_options(alpha, tolerance, outputs, inputs) -> None:
     if alpha is not None and not 0 < alpha < 1:
         raise InputError(f"--alpha {alpha}: allowed is 0 < alpha < 1")
-    if tolerance is not None and not (math.isfinite(tolerance) and tolerance >= 0):
-        raise InputError(f"--tolerance {tolerance}: allowed is a finite number of percentage points >= 0")
+    if tolerance is not None and not (math.isfinite(tolerance) and 0 <= tolerance <= MAX_TOLERANCE_PP):
+        raise InputError(f"--tolerance {tolerance}: allowed is a finite number of percentage points in "
+                         f"[0, {MAX_TOLERANCE_PP:g}]")
     inputs = {p.resolve() for p in inputs}
     for o in outputs:
         if o.resolve() in inputs:

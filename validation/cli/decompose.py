@@ -1,10 +1,10 @@
 """``decorval decompose SUITE.toml --material M --envmap E --theta T``: the approximation ladder of one case."""
 from __future__ import annotations
 
-import json
 
-from ..io.errors import InputError
-from .common import add_gt_cache_args, add_set_arg, gt_cache
+from ..config.bounds import MAX_THETA_DEG, MAX_TURN_DEG
+from ..io.errors import InputError, shown
+from .common import add_gt_cache_args, add_set_arg, bounded, gt_cache
 
 
 def add_parser(sub) -> None:
@@ -12,8 +12,8 @@ def add_parser(sub) -> None:
     dc.add_argument("suite", help="suite TOML file (materials, env maps, settings)")
     dc.add_argument("--material", required=True)
     dc.add_argument("--envmap", required=True)
-    dc.add_argument("--theta", type=float, required=True, help="view zenith angle, degrees")
-    dc.add_argument("--phi", type=float, default=0.0, help="view azimuth, degrees")
+    dc.add_argument("--theta", type=bounded(0.0, MAX_THETA_DEG), required=True, help="view zenith angle, degrees")
+    dc.add_argument("--phi", type=bounded(-MAX_TURN_DEG, MAX_TURN_DEG), default=0.0, help="view azimuth, degrees")
     dc.add_argument("--json", action="store_true")
     add_set_arg(dc)
     add_gt_cache_args(dc)
@@ -27,11 +27,9 @@ def main(args) -> int:
     mats = {m.name: m for m in suite.materials}
     envs = {e.name: e for e in suite.envmaps}
     if args.material not in mats:
-        raise InputError(f"{args.suite}: --material {args.material!r}: not in the suite (has: {', '.join(mats)})")
+        raise InputError(f"{args.suite}: --material {shown(args.material)}: not in the suite (has: {', '.join(mats)})")
     if args.envmap not in envs:
-        raise InputError(f"{args.suite}: --envmap {args.envmap!r}: not in the suite (has: {', '.join(envs)})")
-    if not 0.0 <= args.theta < 90.0:
-        raise InputError(f"--theta {args.theta}: must be in [0, 90)")
+        raise InputError(f"{args.suite}: --envmap {shown(args.envmap)}: not in the suite (has: {', '.join(envs)})")
     import dataclasses
 
     from ..analysis.ladder import marginal
@@ -40,8 +38,9 @@ def main(args) -> int:
     one = dataclasses.replace(suite, ladder=True)
     rec = AngleCases(one, gt_cache(args)).record(Case(mats[args.material], envs[args.envmap], args.theta, args.phi))
     if args.json:
-        print(json.dumps({k: rec[k] for k in ("material", "envmap", "theta_deg", "phi_deg", "ladder", "exact",
-                                              "gt_suspect")}))
+        from ..io.files import json_text
+        print(json_text({k: rec[k] for k in ("material", "envmap", "theta_deg", "phi_deg", "ladder", "exact",
+                                             "gt_suspect")}))
         return 0
     print(f"# {args.material} under {args.envmap}, theta={args.theta:g} phi={args.phi:g} "
           f"(GT {suite.spp} spp; errors relative to GT luminance)")

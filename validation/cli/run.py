@@ -13,8 +13,8 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from ..io.errors import InputError
-from .common import add_gt_cache_args, add_set_arg, cache_line, gt_cache
+from ..config.bounds import MAX_SEED
+from .common import add_gt_cache_args, add_set_arg, bounded, cache_line, gt_cache
 
 
 def add_parser(sub) -> None:
@@ -26,7 +26,7 @@ def add_parser(sub) -> None:
                    help="start over instead of resuming an interrupted run in --out (same suite, settings, code)")
     r.add_argument("--allow-suspect-gt", action="store_true",
                    help="exit 0 even when cases are GT-suspect (they are still flagged and reported)")
-    r.add_argument("--gt-seed", type=int, default=None, metavar="N",
+    r.add_argument("--gt-seed", type=bounded(0, MAX_SEED, integer=True), default=None, metavar="N",
                    help="GT seed of the suite (its gt_seed): another number gives independent GT renders")
     r.add_argument("--baseline", metavar="DIR",
                    help="then gate the run against this baseline (decorval compare): exit 1 on a regression")
@@ -42,8 +42,6 @@ def main(args) -> int:
     from ..config.vary import apply_sets
     suite = apply_sets(load_suite(args.suite), args.set)  # before Mitsuba loads: bad input fails fast
     if args.gt_seed is not None:
-        if not 0 <= args.gt_seed < 2 ** 31:
-            raise InputError(f"--gt-seed {args.gt_seed}: allowed is an integer in [0, 2147483647]")
         suite = dataclasses.replace(suite, gt_seed=args.gt_seed)
     if args.baseline is not None:
         from .compare import results_path

@@ -1,17 +1,19 @@
 """``decorval sh ENVMAP.exr [--json]``: the order-3 SH coefficients of an env map."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from ..config.bounds import MAX_TURN_DEG
 from ..io.errors import InputError
+from .common import bounded
 
 
 def add_parser(sub) -> None:
     s = sub.add_parser("sh", help="print the order-3 SH coefficients of an env map")
     s.add_argument("envmap")
     s.add_argument("--json", action="store_true", help='JSON: {"order": 3, "coefficients": [[r,g,b] x 9]}')
-    s.add_argument("--rotation-deg", type=float, default=0.0, help="rotation of the map about +Z")
+    s.add_argument("--rotation-deg", type=bounded(-MAX_TURN_DEG, MAX_TURN_DEG), default=0.0,
+                   help="rotation of the map about +Z")
     s.add_argument("--clamp-bad-pixels", action="store_true",
                    help="set NaN and negative pixels to 0 and +inf to the map's largest finite value instead of refusing")
     s.set_defaults(func=main)
@@ -26,8 +28,9 @@ def main(args) -> int:
     from realtime_model import envmap, sh_irradiance
     L = sh_irradiance.sh_project(envmap.Equirect.from_array(rgb, args.rotation_deg))
     if args.json:
-        print(json.dumps({"order": sh_irradiance.SH_ORDER, "index": [list(i) for i in sh_irradiance.SH_INDEX],
-                          "coefficients": [[float(v) for v in row] for row in L]}))
+        from ..io.files import json_text
+        print(json_text({"order": sh_irradiance.SH_ORDER, "index": [list(i) for i in sh_irradiance.SH_INDEX],
+                         "coefficients": [[float(v) for v in row] for row in L]}))
     else:
         print(f"# {path}: SH coefficients L_lm (order {sh_irradiance.SH_ORDER}), RGB")
         for (l, m), row in zip(sh_irradiance.SH_INDEX, L):

@@ -2,7 +2,6 @@
 and the cheapest combination that meets ``--target``."""
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
@@ -27,9 +26,10 @@ def add_parser(sub) -> None:
 
 def main(args) -> int:
     from ..config import load_suite
-    from ..config.vary import apply_sets, parse_target, parse_vary
+    from ..config.vary import apply_sets, check_combinations, parse_target, parse_vary
     suite = apply_sets(load_suite(args.suite), args.set)
     vary = parse_vary(args.vary)
+    check_combinations(suite.settings, vary)  # every combination, before the GT renders
     target = parse_target(args.target) if getattr(args, "target", None) else None
     from ..analysis.pareto import tune
     from ..report import build_sweep_report
@@ -44,15 +44,16 @@ def main(args) -> int:
     if target is None:
         return 0
     metric, limit = target
+    from ..io.files import json_text
     if chosen is None:
         best = min(data["points"], key=lambda p: p[metric])
         print(f"decorval: no setting meets {metric} <= {limit:g} (best: {best[metric]:.4g} with {best['settings']})",
               file=sys.stderr)
         return 1
     sets = " ".join(f"--set {k}={v}" for k, v in chosen["settings"].items())
-    print(json.dumps({"settings": chosen["settings"], "set_args": sets,
-                      **{k: chosen[k] for k in ("mean_rel_error", "p95_rel_error", "max_rel_error",
-                                                "precompute_ms", "shade_ms_per_mpx", "frame_ms")}}))
+    print(json_text({"settings": chosen["settings"], "set_args": sets,
+                     **{k: chosen[k] for k in ("mean_rel_error", "p95_rel_error", "max_rel_error",
+                                               "precompute_ms", "shade_ms_per_mpx", "frame_ms")}}))
     print(f"decorval: cheapest setting with {metric} <= {limit:g}: {sets} "
           f"({metric} {chosen[metric]:.4g}, frame {chosen['frame_ms']:.0f} ms)", file=sys.stderr)
     return 0

@@ -58,15 +58,20 @@ def atomic_write(path, data: bytes, mode: int = 0o644) -> None:
         raise
 
 
+def json_text(obj, **kw) -> str:
+    """``obj`` as strict JSON (NaN and infinity as ``null``): what every JSON decorval writes or prints is."""
+    return json.dumps(clean(obj), allow_nan=False, **kw)
+
+
 def write_json(path, data) -> None:
     """Atomically write ``data`` as strict, indented JSON to ``path``."""
-    atomic_write(path, (json.dumps(clean(data), indent=1, allow_nan=False) + "\n").encode())
+    atomic_write(path, (json_text(data, indent=1) + "\n").encode())
 
 
 def append_jsonl(path, record) -> None:
     """Append one record as a line of strict JSON to the journal ``path``."""
     with open(path, "a") as fh:
-        fh.write(json.dumps(clean(record), allow_nan=False) + "\n")
+        fh.write(json_text(record) + "\n")
 
 
 def read_jsonl(path) -> list:
@@ -91,7 +96,32 @@ def read_jsonl_lines(path) -> list:
 def rewrite_jsonl(path, records) -> None:
     """Replace the journal ``path`` by ``records`` at once (a temporary file and a rename): a kill leaves
     either the old journal or the new one, never a journal without the records it had."""
-    atomic_write(path, "".join(json.dumps(clean(r), allow_nan=False) + "\n" for r in records).encode())
+    atomic_write(path, "".join(json_text(r) + "\n" for r in records).encode())
+
+
+#: The characters a file name decorval makes from user names may hold (POSIX's portable file name set).
+SAFE_NAME_CHARS = frozenset("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._-")
+
+
+def safe_stem(text: str, limit: int = 100) -> str:
+    """A file name stem for ``text`` (a decor, map or view name) that cannot leave its folder.
+
+    Kept as is when it is made of :data:`SAFE_NAME_CHARS` only, does not start with a dot and is at most
+    ``limit`` long; otherwise each run of other characters becomes ``_``, leading dots go, it is cut to
+    ``limit`` and the first 10 hex digits of the SHA-256 of ``text`` are appended, so that two names never
+    share a stem. ``..``, ``a/b`` and ``/tmp/x`` all map to plain names inside the folder."""
+    if text and len(text) <= limit and set(text) <= SAFE_NAME_CHARS and not text.startswith("."):
+        return text
+    out, run = [], False
+    for ch in text:
+        if ch in SAFE_NAME_CHARS:
+            out.append(ch)
+            run = False
+        elif not run:
+            out.append("_")
+            run = True
+    stem = "".join(out).lstrip(".")[:limit] or "name"
+    return f"{stem}-{hashlib.sha256(text.encode('utf-8', 'surrogatepass')).hexdigest()[:10]}"
 
 
 _FILE_DIGESTS: dict = {}

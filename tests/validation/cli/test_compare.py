@@ -216,7 +216,7 @@ def test_hostile_results_and_outputs_exit_2_with_one_line(gate_runs, tmp_path, c
     assert main(["compare", str(gate_runs["baseline"]), str(cur), "--junit", str(tmp_path / "adir")]) == 2
     assert "cannot write it" in _one_line(capsys)
     assert main(["compare", str(gate_runs["baseline"]), str(cur), "--tolerance", "inf"]) == 2
-    assert "--tolerance inf" in _one_line(capsys)
+    assert "argument --tolerance: 'inf': expected a number in [0, 100]" in _one_line(capsys)
 
 
 def test_control_characters_in_names_keep_the_junit_well_formed(gate_runs, tmp_path):
