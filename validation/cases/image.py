@@ -30,6 +30,7 @@ from ..analysis.image_metrics import image_metrics
 from ..config import EnvmapSpec
 from ..gt.image_scene import ImageRender, render_gt_cached, render_rt
 from ..gt.scene import case_seed
+from ..io.files import safe_stem
 from ..io.exr import write_exr_rgb
 from ..io.maps import DecorMaps
 from ..io.png import png_bytes
@@ -118,7 +119,7 @@ def run_image_case(case: ImageCase, screen: Screen, width_px: int, spp: int, see
     t2 = time.perf_counter()
     if not (np.all(np.isfinite(gt)) and np.all(np.isfinite(rt))):
         raise FloatingPointError(f"image case {case.key}: non-finite pixels")
-    stem = "__".join(case.key)
+    stem = safe_stem("__".join(case.key))
     files = _write(out_dir, stem, gt, rt, gt_se, exposure)
     H, W = gt.shape[:2]
     phys = None
