@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from ..io.errors import InputError, shown
 from .common import bounded
@@ -44,8 +43,8 @@ def main(args) -> int:
                "--samples", args.samples, "--repeats", str(args.repeats), "--out", args.out]
         return subprocess.call(cmd + (["--quiet"] if args.quiet else []),
                                env=dict(os.environ, DECORVAL_BACKEND=args.backend))
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    from ..io.files import output_folder
+    out = output_folder(args.out, "--out folder")
     data = run_bench(sizes, args.backend, args.repeats, samples, progress=None if args.quiet else sys.stderr)
     write_json(out / "bench.json", data)
     rep = build_bench_report(data, out / "bench.html")

@@ -13,7 +13,10 @@ def gt_cache(args):
     if getattr(args, "no_gt_cache", False):
         return None
     from ..gt.cache import GTCache
-    return GTCache(args.gt_cache)
+    from ..io.files import output_folder
+    cache = GTCache(args.gt_cache)
+    output_folder(cache.root, "GT cache (--gt-cache, or $DECORVAL_GT_CACHE)")
+    return cache
 
 
 def cache_line(cache) -> None:

@@ -15,8 +15,13 @@ def add_parser(sub) -> None:
 def main(args) -> int:
     from ..records.results import read_results
     from ..report import build_report
+    from ..io.errors import InputError
+    from ..io.files import output_folder
     data = read_results(args.results)
     out = Path(args.out) if args.out else Path(args.results).with_name("report.html")
+    if out.is_dir():
+        raise InputError(f"{out}: a folder; --out names the HTML file to write")
+    output_folder(out.parent, "report's folder")
     build_report(data, out, results_dir=Path(args.results).parent)  # the image PNGs' paths are relative to it
     print(f"decorval: wrote {out}", file=sys.stderr)
     return 0

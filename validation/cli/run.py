@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-from pathlib import Path
 
 from ..config.bounds import MAX_SEED
 from .common import add_gt_cache_args, add_set_arg, bounded, cache_line, gt_cache
@@ -49,7 +48,8 @@ def main(args) -> int:
         read_results(results_path(args.baseline))  # a bad baseline fails before the run, not after it
     from ..report import build_report
     from ..run.runner import run_suite
-    out = Path(args.out)
+    from ..io.files import output_folder
+    out = output_folder(args.out, "--out folder")
     cases = suite.cases()
     print(f"decorval: suite {suite.name!r}: {len(cases)} cases, GT {suite.spp} spp; writing {out}/", file=sys.stderr)
     cache = gt_cache(args)

@@ -3,7 +3,6 @@ and the cheapest combination that meets ``--target``."""
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from .common import add_gt_cache_args, add_set_arg, cache_line, gt_cache
 
@@ -34,7 +33,8 @@ def main(args) -> int:
     from ..analysis.pareto import tune
     from ..report import build_sweep_report
     from ..run.sweep import run_sweep
-    out = Path(args.out)
+    from ..io.files import output_folder
+    out = output_folder(args.out, "--out folder")
     cache = gt_cache(args)
     data = run_sweep(suite, vary, out, progress=None if args.quiet else sys.stderr, gt_cache=cache)
     cache_line(cache)

@@ -6,6 +6,7 @@ with its table prefix, e.g. ``materials[0].roughness``), so that the user can fi
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 from ..io.errors import shown
@@ -122,5 +123,5 @@ def unique_names(kind: str, items, file):
 
 def beside(text: str, suite: Path) -> Path:
     """A path as written in the suite: absolute, or relative to the suite file's folder."""
-    p = Path(text)
-    return p if p.is_absolute() else (suite.parent / p).resolve()
+    p = Path(text)  # made absolute without following links: a link loop is reported when the file is opened
+    return p if p.is_absolute() else Path(os.path.normpath(suite.parent.absolute() / p))

@@ -5,6 +5,8 @@ renders; the procedural decors are made later (:mod:`validation.cases.decor`).
 """
 from __future__ import annotations
 
+import os
+
 from ..io.errors import InputError
 from . import bounds as B
 from .checks import beside, check_name, number, pair_m, required, rgb, shown, string, tables, unknown_keys
@@ -60,7 +62,7 @@ def _folder(d: dict, name: str, uniform: tuple, cond, f, k) -> DecorSpec:
     """A decor of user maps; the folder is read here."""
     from ..io.maps import load_maps
     folder = beside(string(d["maps"], f, k + "maps"), f)
-    if not folder.is_dir():
+    if not os.path.lexists(folder):
         raise SuiteError(f"{f}: {k}maps = {shown(d['maps'])}: no such folder ({folder})")
     rep = pair_m(d.get("repeat_m", [0.3, 0.3]), f, k + "repeat_m", "[u, v]", *B.REPEAT_RANGE_M)
     hs = d.get("height_scale_m")

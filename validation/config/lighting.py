@@ -4,6 +4,8 @@ Each env map is read when the suite is parsed, so that a bad map fails before an
 """
 from __future__ import annotations
 
+import os
+
 from realtime_model.lights import PointLight, SpotLight
 
 from ..io.errors import InputError
@@ -56,7 +58,7 @@ def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:
     unknown_keys(e, {"name", "file", "rotation_deg", "lights", "clamp_bad_pixels"}, f, k)
     required(e, ("name", "file"), f, k)
     file = beside(string(e["file"], f, k + "file"), f)
-    if not file.is_file():
+    if not os.path.lexists(file):
         raise SuiteError(f"{f}: {k}file = {shown(e['file'])}: no such file ({file})")
     clamp = boolean(e.get("clamp_bad_pixels", False), f, k + "clamp_bad_pixels")
     try:  # read it now: a bad map must not stop a run an hour in

@@ -65,6 +65,9 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
+from ..io.errors import InputError
+from ..io.files import read_input
+
 from .checks import unique_names
 from .decors import load_decors, load_images
 from .lighting import load_envmaps, load_lights
@@ -101,11 +104,24 @@ def load_suite(path) -> Suite:
                  phi_deg=phi_deg, settings=settings, physical_specs=physical_specs, images=images, gate=gate, **top)
 
 
+#: The largest suite file read (a suite of 200,000 materials is about 25 MB).
+MAX_SUITE_BYTES = 64 * 2 ** 20
+
+
 def _read_toml(path: Path) -> dict:
-    """The file's TOML as a dict; a missing or unparsable file is a :class:`SuiteError`."""
+    """The file's TOML as a dict; a file that is not a regular UTF-8 TOML file is a :class:`SuiteError`."""
     try:
-        return tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise SuiteError(f"{path}: no such suite file") from None
+        raw = read_input(path, "suite file", MAX_SUITE_BYTES)
+    except InputError as exc:
+        raise SuiteError(str(exc)) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SuiteError(f"{path}: not UTF-8 text (byte {exc.start}: {raw[exc.start:exc.start + 1]!r}); TOML "
+                         f"files are UTF-8") from None
+    try:
+        return tomllib.loads(text.removeprefix("\ufeff"))
     except tomllib.TOMLDecodeError as exc:
-        raise SuiteError(f"{path}: not valid TOML ({exc})") from None
+        raise SuiteError(f"{path}: not valid TOML ({' '.join(str(exc).split())})") from None
+    except RecursionError:
+        raise SuiteError(f"{path}: not valid TOML (nested too deeply)") from None

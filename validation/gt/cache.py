@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.files import atomic_write, source_digest
+from ..io.files import atomic_write, read_input, source_digest
 
 FORMAT_VERSION = 3
 #: Environment variable naming the cache directory (default ``~/.cache/decorval/gt``).
@@ -71,13 +71,17 @@ def _sha(b: bytes) -> str:
     return hashlib.sha256(b).hexdigest()
 
 
+#: The largest cache entry read (an image case's arrays at 4096 pixels wide are ~100 MB).
+MAX_ENTRY_BYTES = 2 ** 31
+
+
 class GTCache:
     """A directory of cached GT renders (module docstring); counts its hits, misses and damaged entries."""
 
     def __init__(self, root=None, progress=sys.stderr):
         self.root = Path(root) if root is not None else default_dir()
         self.progress = progress
-        self.hits = self.misses = self.damaged = 0
+        self.hits = self.misses = self.damaged = self.unwritable = 0
 
     def key(self, doc: dict) -> str:
         """The key of a render described by the plain document ``doc``, with the GT code's digest."""
@@ -98,7 +102,7 @@ class GTCache:
         if not p.exists():
             return None
         try:
-            doc = json.loads(p.read_text())
+            doc = json.loads(read_input(p, "GT cache entry", MAX_ENTRY_BYTES))
             payload = doc["result"]
             if (doc.get("format") == FORMAT_VERSION and doc.get("key") == key
                     and doc.get("sha256") == _sha(json.dumps(payload, sort_keys=True).encode())):
@@ -111,7 +115,7 @@ class GTCache:
     def put(self, key: str, payload: dict) -> None:
         doc = {"format": FORMAT_VERSION, "key": key, "result": payload,
                "sha256": _sha(json.dumps(payload, sort_keys=True).encode())}
-        atomic_write(self._path(key, ".json"), json.dumps(doc).encode())
+        self._write(self._path(key, ".json"), json.dumps(doc).encode())
 
     def get_arrays(self, key: str):
         """Cached arrays of an image render (``{name: ndarray}``), or None (absent or damaged)."""
@@ -119,8 +123,8 @@ class GTCache:
         if not p.exists():
             return None
         try:
-            raw = p.read_bytes()
-            doc = json.loads(meta.read_text())
+            raw = read_input(p, "GT cache entry", MAX_ENTRY_BYTES)
+            doc = json.loads(read_input(meta, "GT cache entry", MAX_ENTRY_BYTES))
             if doc.get("key") == key and doc.get("sha256") == _sha(raw):
                 with np.load(io.BytesIO(raw)) as z:
                     return {k: z[k] for k in z.files}
@@ -133,9 +137,20 @@ class GTCache:
         buf = io.BytesIO()
         np.savez_compressed(buf, **arrays)
         raw = buf.getvalue()
-        atomic_write(self._path(key, ".npz"), raw)
-        atomic_write(self._path(key, ".npz.json"),
-                     json.dumps({"format": FORMAT_VERSION, "key": key, "sha256": _sha(raw)}).encode())
+        self._write(self._path(key, ".npz"), raw)
+        self._write(self._path(key, ".npz.json"),
+                    json.dumps({"format": FORMAT_VERSION, "key": key, "sha256": _sha(raw)}).encode())
+
+    def _write(self, p: Path, data: bytes) -> None:
+        """Store an entry; one that cannot be stored (a folder or a full disk in its place) is said and skipped:
+        the render it holds is in the run's results either way."""
+        try:
+            atomic_write(p, data)
+        except OSError as exc:
+            self.unwritable += 1
+            if self.progress is not None and self.unwritable == 1:
+                print(f"decorval: GT cache entry {p} cannot be written ({exc.strerror or exc}); going on without "
+                      f"it", file=self.progress, flush=True)
 
 
 def through(cache: GTCache | None, doc: dict, render, result_type=None):

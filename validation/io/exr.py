@@ -13,27 +13,62 @@ import numpy as np
 import OpenEXR
 
 from .errors import InputError
+from .files import input_file
 
 #: Smallest env map accepted (columns x rows).
 MIN_ENVMAP = (8, 4)
 
 
+#: The most pixels of an image read (16384 x 8192): its header is checked before any pixel is read.
+MAX_IMAGE_PIXELS = 2 ** 27
+#: The largest EXR file read.
+MAX_EXR_BYTES = 2 ** 32
+
+
 def _open_exr(path):
-    from pathlib import Path
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"{path}: no such file")
-    if p.stat().st_size == 0:
+    """The OpenEXR file at ``path``, once it is known to be a regular file with one flat part of a sane size."""
+    p = input_file(path, "OpenEXR image")
+    size = p.stat().st_size
+    if size == 0:
         raise InputError(f"{path}: empty file (expected an OpenEXR image)")
+    if size > MAX_EXR_BYTES:
+        raise InputError(f"{path}: {size} bytes; an image is at most {MAX_EXR_BYTES} bytes")
     with open(p, "rb") as fh:
         magic = fh.read(4)
     if magic != b"\x76\x2f\x31\x01":
         raise InputError(f"{path}: not an OpenEXR file (no EXR magic number)")
+    _check_header(path, _exr_file(path, header_only=True))
+    return _exr_file(path)
+
+
+def _exr_file(path, header_only: bool = False):
     try:
-        return OpenEXR.File(str(path))
+        return OpenEXR.File(str(path), header_only=header_only)
     except Exception as exc:  # OpenEXR raises a bare Exception for unreadable files
         raise InputError(f"{path}: not a readable OpenEXR file, truncated or damaged "
                          f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+
+
+def _check_header(path, f) -> None:
+    """Refuse what the readers cannot take as a flat image: several parts, deep data, subsampled channels
+    and a data window that is empty or larger than :data:`MAX_IMAGE_PIXELS`."""
+    if len(f.parts) != 1:
+        raise InputError(f"{path}: a multi-part EXR ({len(f.parts)} parts); decorval reads single-part images")
+    h = f.header()
+    kind = str(h.get("type", "scanlineimage")).rsplit(".", 1)[-1]
+    if kind not in ("scanlineimage", "tiledimage"):
+        raise InputError(f"{path}: EXR storage {kind}: decorval reads flat scanline or tiled images, not deep data")
+    try:
+        lo, hi = (np.asarray(v, np.int64) for v in h["dataWindow"])
+        W, H = int(hi[0] - lo[0] + 1), int(hi[1] - lo[1] + 1)
+    except (KeyError, TypeError, ValueError):
+        raise InputError(f"{path}: no readable dataWindow in the EXR header") from None
+    if W < 1 or H < 1 or W * H > MAX_IMAGE_PIXELS:
+        raise InputError(f"{path}: data window {W}x{H}: an image has 1 to {MAX_IMAGE_PIXELS} pixels")
+    for c in h.get("channels", []):
+        if (getattr(c, "xSampling", 1), getattr(c, "ySampling", 1)) != (1, 1):
+            raise InputError(f"{path}: channel {c.name} is subsampled ({c.xSampling}x{c.ySampling}); decorval reads "
+                             f"full-resolution channels")
 
 
 def read_exr_rgb(path) -> np.ndarray:

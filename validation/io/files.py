@@ -1,4 +1,9 @@
-"""Strict JSON, atomic writes, append-only journals and content digests.
+"""Input files opened by what they are, strict JSON, atomic writes, append-only journals and content digests.
+
+- :func:`input_file`, :func:`input_folder` and :func:`read_input` open what a user names only when it is
+  a regular file (or folder), and read at most a bound: a pipe, a device, a link loop or a folder where a
+  file belongs is one line of bad input, never a block or an endless read;
+- :func:`safe_stem` maps a user's name to a file name that stays in its folder;
 
 - :func:`write_json` writes strict JSON (NaN and infinity become ``null``) atomically: a temporary
   file in the same folder, renamed into place, so a reader never sees half a file;
@@ -13,8 +18,95 @@ import hashlib
 import json
 import math
 import os
+import stat
 import tempfile
 from pathlib import Path
+
+from .errors import InputError, shown
+
+
+#: What each kind of file that is not a regular file or folder is called in a message.
+_KINDS = ((stat.S_ISFIFO, "named pipe (FIFO)"), (stat.S_ISCHR, "character device"), (stat.S_ISBLK, "block device"),
+          (stat.S_ISSOCK, "socket"))
+
+
+def input_file(path, what: str) -> Path:
+    """``path`` if it is a regular file (links followed), else a one-line :class:`InputError` saying what it is.
+
+    ``what`` names the file's role ("suite file", "env map"). A named pipe or a device is refused before
+    it is opened, so that nothing blocks on it or reads it forever."""
+    p = Path(path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such {what}" + (" (a link to nothing)" if p.is_symlink() else "")) from None
+    except (OSError, ValueError) as exc:  # ELOOP, ENAMETOOLONG, EACCES, ENOTDIR, an embedded NUL
+        raise InputError(f"{shown(str(path), 200)}: cannot open the {what} ({_reason(exc)})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"{path}: a folder; the {what} must be a regular file")
+    if not stat.S_ISREG(st.st_mode):
+        kind = next((k for test, k in _KINDS if test(st.st_mode)), "special file")
+        raise InputError(f"{path}: a {kind}; the {what} must be a regular file")
+    return p
+
+
+def input_folder(path, what: str) -> Path:
+    """``path`` if it is a folder (links followed), else a one-line :class:`InputError`."""
+    p = Path(path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such {what}") from None
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{shown(str(path), 200)}: cannot open the {what} ({_reason(exc)})") from None
+    if not stat.S_ISDIR(st.st_mode):
+        raise InputError(f"{path}: not a folder; the {what} must be one")
+    return p
+
+
+def read_input(path, what: str, limit: int) -> bytes:
+    """The bytes of the regular file ``path`` (:func:`input_file`), at most ``limit`` of them (else InputError).
+
+    Opened without blocking and checked again once open, so that a file swapped for a pipe in between does
+    not block either."""
+    p = input_file(path, what)
+    try:
+        fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot open the {what} ({_reason(exc)})") from None
+    with os.fdopen(fd, "rb") as fh:
+        st = os.fstat(fh.fileno())
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(f"{path}: not a regular file; the {what} must be one")
+        if st.st_size > limit:
+            raise InputError(f"{path}: {st.st_size} bytes; a {what} is at most {limit} bytes")
+        try:
+            data = fh.read(limit + 1)
+        except OSError as exc:
+            raise InputError(f"{path}: cannot read the {what} ({_reason(exc)})") from None
+    if len(data) > limit:
+        raise InputError(f"{path}: more than {limit} bytes; a {what} is at most {limit} bytes")
+    return data
+
+
+def output_folder(path, what: str) -> Path:
+    """``path`` made (with its parents) and shown to be a folder a file can be written in, else one line of
+    :class:`InputError` (a regular file or a pipe in the way, a path under a file, a read-only place)."""
+    p = Path(path)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=p, prefix=".write-test-")
+        os.close(fd)
+        os.unlink(tmp)
+    except FileExistsError:
+        raise InputError(f"{path}: exists and is not a folder; the {what} must be one") from None
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{shown(str(path), 200)}: cannot write the {what} there ({_reason(exc)})") from None
+    return p
+
+
+def _reason(exc: BaseException) -> str:
+    return getattr(exc, "strerror", None) or " ".join(str(exc).split()) or type(exc).__name__
 
 
 def clean(obj):

@@ -22,12 +22,16 @@ The procedural decors are made in :mod:`validation.cases.decor`.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from realtime_model.tone_mapping import srgb_decode
+
+from .errors import InputError
+from .files import input_file, input_folder
 
 
 @dataclass(frozen=True)
@@ -55,26 +59,85 @@ def normals_from_height(height_m: np.ndarray, repeat_m) -> np.ndarray:
     return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
 
+#: PNG modes (Pillow's) read as they are: grey, grey + alpha, RGB, RGBA (alpha dropped) and 16-bit grey.
+#: Palette images are expanded to their colours and 1-bit ones to grey; any other mode is refused.
+PNG_MODES = ("L", "LA", "RGB", "RGBA", "I;16", "I;16B", "I;16L", "I")
+
+
 def _read(path: Path) -> np.ndarray:
-    """A map file as float32 in [0, 1] (PNG: 8 or 16 bit) or as stored (EXR)."""
+    """A map file as float32, (H, W) or (H, W, 3): a PNG scaled to [0, 1] (8 or 16 bit), an EXR as stored.
+
+    Any alpha channel is dropped. A file that is not the image its name says, an unknown PNG mode, an
+    image beyond :data:`~validation.io.exr.MAX_IMAGE_PIXELS` and an EXR with NaN or infinite texels are
+    one line of bad input."""
+    from .exr import MAX_IMAGE_PIXELS
     if path.suffix.lower() == ".exr":
         from .exr import read_exr_any
-        return read_exr_any(path)
-    from PIL import Image
-    with Image.open(path) as im:
-        a = np.asarray(im)
-    scale = 65535.0 if a.dtype == np.uint16 else 255.0
+        a = read_exr_any(path)
+        bad = ~np.isfinite(a)
+        if bad.any():
+            raise InputError(f"{path}: {int(bad.sum())} NaN or infinite values; a map must be finite")
+    else:
+        a = _read_png(input_file(path, "PNG map"), MAX_IMAGE_PIXELS)
+    return a if a.ndim == 2 or a.shape[-1] >= 3 else a[..., 0]
+
+
+def _read_png(path: Path, max_pixels: int) -> np.ndarray:
+    from PIL import Image, UnidentifiedImageError
+    try:
+        with Image.open(path, formats=["PNG"]) as im:
+            if im.width * im.height > max_pixels:
+                raise InputError(f"{path}: {im.width}x{im.height} pixels; a map has at most {max_pixels}")
+            if im.mode in ("P", "PA"):
+                im = im.convert("RGBA")
+            elif im.mode == "1":
+                im = im.convert("L")
+            elif im.mode not in PNG_MODES:
+                raise InputError(f"{path}: PNG mode {im.mode}: a map is grey, RGB or 16-bit grey (with or without "
+                                 f"alpha)")
+            a = np.asarray(im)
+    except UnidentifiedImageError:
+        raise InputError(f"{path}: not a PNG image (maps are .png or .exr files of their format)") from None
+    except (OSError, SyntaxError, ValueError, EOFError, Image.DecompressionBombError) as exc:
+        raise InputError(f"{path}: not a readable PNG, truncated or damaged ({' '.join(str(exc).split())})") from None
+    if a.ndim == 3:
+        a = a[..., :3] if a.shape[-1] >= 3 else a[..., 0]
+    scale = 255.0 if a.dtype == np.uint8 else 65535.0  # PNG holds 8 or 16 bits a channel
     return a.astype(np.float32) / scale
+
+
+def _unit_range(a: np.ndarray, path: Path, what: str) -> np.ndarray:
+    """``a`` if all of it lies in [0, 1]; otherwise one line naming how much does not."""
+    bad = (a < 0) | (a > 1)
+    if bad.any():
+        raise InputError(f"{path}: {int(bad.sum())} values of the {what} map outside [0, 1] (e.g. "
+                         f"{float(a[bad].flat[0]):g}); it holds a fraction")
+    return a
+
+
+def _normals(raw: np.ndarray, path: Path) -> np.ndarray:
+    """Unit tangent-space normals from a normal map encoded as (n + 1)/2; refuses a map that is not one."""
+    if raw.ndim != 3:
+        raise InputError(f"{path}: a normal map needs three channels (x, y, z); this one has one")
+    n = raw[..., :3] * 2.0 - 1.0
+    length = np.linalg.norm(n, axis=-1)
+    bad = (length < 0.5) | (n[..., 2] <= 0)
+    if bad.any():
+        r, c = (int(x) for x in np.argwhere(bad)[0])
+        raise InputError(f"{path}: {int(bad.sum())} texels are no usable normal (first at row {r}, column {c}: "
+                         f"{[round(float(x), 3) for x in n[r, c]]}); a tangent-space normal has length ~1 and "
+                         f"z > 0 (encoded as (n + 1)/2)")
+    return n / length[..., None]
 
 
 def load_maps(folder, name: str, repeat_m, uniform: dict, height_scale_m: float | None = None) -> DecorMaps:
     """Maps from ``folder`` (module docstring); ``uniform`` gives values for absent maps
     (``base_color``, ``roughness``, ``metallic``). Raises ValueError naming the file."""
-    folder = Path(folder)
+    folder = input_folder(folder, "decor map folder")
 
     def find(stem):
         for ext in (".png", ".exr"):
-            if (folder / (stem + ext)).is_file():
+            if os.path.lexists(folder / (stem + ext)):  # a link or special file is named, not skipped
                 return folder / (stem + ext)
         return None
     found = {k: find(k) for k in ("base_color", "roughness", "metallic", "normal", "height")}
@@ -95,13 +158,13 @@ def load_maps(folder, name: str, repeat_m, uniform: dict, height_scale_m: float 
 
     def scalar(k):
         if k in arrays:
-            a = arrays[k]
+            a = _unit_range(arrays[k], found[k], k)
             return a if a.ndim == 2 else a[..., 0]
         if k not in uniform:
             raise ValueError(f"{folder}: no {k} map and no uniform {k} in the suite")
         return np.full((H, W), float(uniform[k]), np.float32)
     if "base_color" in arrays:
-        a = arrays["base_color"]
+        a = _unit_range(arrays["base_color"], found["base_color"], "base_color")
         a = np.repeat(a[..., None], 3, -1) if a.ndim == 2 else a[..., :3]
         c = srgb_decode(a) if found["base_color"].suffix.lower() == ".png" else a
     elif "base_color" in uniform:
@@ -109,8 +172,7 @@ def load_maps(folder, name: str, repeat_m, uniform: dict, height_scale_m: float 
     else:
         raise ValueError(f"{folder}: no base_color map and no uniform base_color in the suite")
     if "normal" in arrays:
-        n = arrays["normal"][..., :3] * 2.0 - 1.0
-        n = n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
+        n = _normals(arrays["normal"], found["normal"])
     elif "height" in arrays:
         if height_scale_m is None:
             raise ValueError(f"{found['height']}: a height map needs height_scale_m (metres per unit)")

@@ -34,6 +34,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..io.errors import InputError
+from ..io.files import read_input
 
 SCHEMA_VERSION = 4
 #: The version of ``sweep.json`` (:mod:`validation.run.sweep`), which has its own layout.
@@ -105,19 +106,34 @@ def _not_json(name: str):
     raise ValueError(f"{name} is not a JSON number: decorval writes NaN and infinity as null and lists them")
 
 
+#: The largest results file read, as stored and once unzipped (a nightly run writes about 20 MB).
+MAX_RESULTS_BYTES = 2 ** 30
+
+
+def _gunzip(raw: bytes, limit: int) -> bytes:
+    """``gzip.decompress(raw)``, refusing more than ``limit`` bytes of output (a gzip bomb) with a ValueError."""
+    d = zlib.decompressobj(16 + zlib.MAX_WBITS)
+    out = d.decompress(raw, limit + 1)
+    if len(out) > limit or d.unconsumed_tail:
+        raise ValueError(f"more than {limit} bytes once unzipped")
+    if not d.eof:
+        raise EOFError("the gzip stream is cut short")
+    return out
+
+
 def read_results(path) -> dict:
     """Read a results file (``.json``, or gzipped ``.json.gz`` as baselines keep it) of a schema version in
     :data:`READABLE_VERSIONS`; raise
     :class:`~validation.io.errors.InputError`, one line naming the file, if it is not one (with the JSON path
     and message of the first schema error)."""
     path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path}: a directory without results.json")
+    raw = read_input(path, "results file", MAX_RESULTS_BYTES)
     try:
-        raw = path.read_bytes()
-        data = json.loads(gzip.decompress(raw) if path.suffix == ".gz" else raw, parse_constant=_not_json)
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such results file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: a directory without results.json") from None
+        data = json.loads(_gunzip(raw, MAX_RESULTS_BYTES) if path.suffix == ".gz" else raw, parse_constant=_not_json)
+    except RecursionError:
+        raise InputError(f"{path}: not a results file (JSON nested too deeply)") from None
     except (json.JSONDecodeError, UnicodeDecodeError, gzip.BadGzipFile, EOFError, zlib.error, ValueError) as exc:
         raise InputError(f"{path}: not valid {'gzipped ' if path.suffix == '.gz' else ''}JSON "
                          f"({' '.join(str(exc).split())})") from None
