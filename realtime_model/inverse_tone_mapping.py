@@ -99,7 +99,7 @@ class CaptureStats:
 
     exposure: float  # k
     clipped_fraction: float  # of the sphere, any channel at the sensor's white
-    power_kept: float  # integral of Y of the reconstruction over that of the map
+    power_kept: float  # integral of Y of the reconstruction over that of the map (1 for a black map)
 
 
 def ldr_round_trip(env: _envmap.Equirect, exposure_ev: float = 0.0, bits: int = 8, operator: str = "iorns_rhee",
@@ -115,5 +115,6 @@ def ldr_round_trip(env: _envmap.Equirect, exposure_ev: float = 0.0, bits: int = 
     Y0 = rgb @ np.array([0.2126, 0.7152, 0.0722])
     Y1 = out @ np.array([0.2126, 0.7152, 0.0722])
     clipped = (rgb * k >= 1.0).any(axis=-1)
-    stats = CaptureStats(k, float(np.dot(w, clipped) / w.sum()), float(np.dot(w, Y1) / np.dot(w, Y0)))
+    P0 = float(np.dot(w, Y0))  # a black map keeps all of its (zero) power
+    stats = CaptureStats(k, float(np.dot(w, clipped) / w.sum()), float(np.dot(w, Y1)) / P0 if P0 > 0 else 1.0)
     return _envmap.Equirect.from_array(out.reshape(H, W, 3).astype(np.float32), env.rotation_deg), stats

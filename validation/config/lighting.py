@@ -4,7 +4,10 @@ Each env map is read when the suite is parsed, so that a bad map fails before an
 """
 from __future__ import annotations
 
+import math
 import os
+
+import numpy as np
 
 from realtime_model.lights import PointLight, SpotLight
 
@@ -62,13 +65,31 @@ def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:
         raise SuiteError(f"{f}: {k}file = {shown(e['file'])}: no such file ({file})")
     clamp = boolean(e.get("clamp_bad_pixels", False), f, k + "clamp_bad_pixels")
     try:  # read it now: a bad map must not stop a run an hour in
-        read_envmap(file, clamp)
+        rgb = read_envmap(file, clamp)
     except InputError as exc:
         raise SuiteError(f"{f}: {k}file: {exc}") from None
     names = e.get("lights", [])
-    if not isinstance(names, list) or any(n not in lights for n in names):
+    if not isinstance(names, list) or any(not isinstance(n, str) or n not in lights for n in names):
         raise SuiteError(f"{f}: {k}lights = {shown(names)}: expected a list of [[lights]] names "
                          f"(defined: {', '.join(lights) or 'none'})")
+    shining = tuple(lights[n] for n in names)
+    if not np.any(rgb[: (rgb.shape[0] + 1) // 2 + 1] > 0) and not any(map(lights_patch, shining)):
+        raise SuiteError(f"{f}: {k}file: the map is black above the horizon and no light of the env map reaches "
+                         f"the patch, so every GT would be 0 and relative errors undefined (add a light to it)")
     return EnvmapSpec(check_name(e["name"], f, k + "name"), file,
                       float(number(e.get("rotation_deg", 0.0), f, k + "rotation_deg", -B.MAX_TURN_DEG, B.MAX_TURN_DEG)),
-                      tuple(lights[n] for n in names), clamp)
+                      shining, clamp)
+
+
+def lights_patch(light) -> bool:
+    """Whether ``light`` reaches the patch centre (the origin) with some intensity: a point light above the
+    decor always does, a spot light when the origin lies inside its cutoff cone."""
+    if max(light.intensity) <= 0:
+        return False
+    if not isinstance(light, SpotLight):
+        return True
+    axis = [t - p for t, p in zip(light.target, light.position)]
+    to_patch = [-p for p in light.position]
+    cos = sum(a * b for a, b in zip(axis, to_patch)) / math.sqrt(sum(a * a for a in axis)
+                                                                 * sum(b * b for b in to_patch))
+    return math.degrees(math.acos(max(-1.0, min(1.0, cos)))) < light.cutoff_angle
