@@ -64,6 +64,11 @@ ITMO_OPERATORS = ("iorns_rhee", "none")
 DISPLAY_OPERATORS = ("reinhard", "clamp")
 
 
+#: The most lanes of one precomputation array (the LUT's samples, the paraboloids' level-0 lookups): 2^30,
+#: a quarter of drjit's 2^32 limit and about 12 GB of float32 x 3.
+MAX_LANES = 2 ** 30
+
+
 def _choice(name, value, allowed):
     if value not in allowed:
         raise ValueError(f"{name} = {value!r}: allowed: {', '.join(allowed)}")
@@ -105,6 +110,9 @@ class DPSettings:
         _int_range("dp.mip_levels", self.mip_levels, 0, max_levels)
         _choice("dp.mip_filter", self.mip_filter, MIP_FILTERS)
         _int_range("dp.supersample", self.supersample, 1, 16)
+        if 2 * (self.resolution * self.supersample) ** 2 > MAX_LANES:
+            raise ValueError(f"dp.resolution = {self.resolution} with dp.supersample = {self.supersample}: "
+                             f"2 x (resolution x supersample)^2 must be at most {MAX_LANES} (the level-0 lookups)")
 
 
 @dataclass(frozen=True)
@@ -132,6 +140,9 @@ class LUTSettings:
     def __post_init__(self):
         _int_range("lut.size", self.size, 2, 4096)
         _int_range("lut.samples", self.samples, 1, 1 << 20)
+        if self.size * self.size * self.samples > MAX_LANES:
+            raise ValueError(f"lut.size = {self.size} with lut.samples = {self.samples}: size^2 x samples must be at "
+                             f"most {MAX_LANES} (one drjit array of the LUT's samples)")
         _choice("lut.precision", self.precision, LUT_PRECISIONS)
         _choice("lut.g_term", self.g_term, LUT_G_TERMS)
         _choice("lut.filter", self.filter, LUT_FILTERS)
@@ -225,14 +236,16 @@ class RealtimeSettings:
 
 
 def flatten(nested: dict, prefix: str = "") -> dict:
-    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}``."""
+    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}`` (without recursion: a table may be nested thousands deep)."""
     out = {}
-    for k, v in nested.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(flatten(v, key + "."))
-        else:
-            out[key] = v
+    stack = [(prefix, nested)]
+    while stack:
+        pre, table = stack.pop()
+        for k, v in table.items():
+            if isinstance(v, dict):
+                stack.append((f"{pre}{k}.", v))
+            else:
+                out[f"{pre}{k}"] = v
     return out
 
 

@@ -70,6 +70,10 @@ def exact_specular(sampler: EnvSampler, wo, material: _pipe.Material, gt_stderr_
     return mean, se, pairs
 
 
+#: The least standard error of an exact-vs-GT difference, relative to the larger value: float32's resolution.
+EXACT_SE_FLOOR = 1e-6
+
+
 def exact_reference(sampler: EnvSampler, material: _pipe.Material, theta_deg: float, phi_deg: float, gt,
                     diffuse_exact, lights=(), seed: int = 0, max_pairs: int = MC_MAX_PAIRS) -> ExactRecord:
     """The exact value of a case at the patch centre and its z against the GT (module docstring's ``exact``).
@@ -83,6 +87,10 @@ def exact_reference(sampler: EnvSampler, material: _pipe.Material, theta_deg: fl
            + lights_radiance_float64(lights, wo, material.base_color, material.roughness, material.metallic))
     # luminance of the channel errors: an upper bound of the luminance's error (triangle inequality)
     se = float(np.hypot(float(luminance(spec_se)), gt.stderr_luminance))
+    # a noiseless GT (every pixel equal, e.g. 0 when its sampler never finds the light) is still compared:
+    # its error is at least float32's resolution of the larger value, so a GT of 0 against a lit exact
+    # value is a huge z, not an undefined one
+    se = max(se, EXACT_SE_FLOOR * max(abs(float(luminance(rgb))), abs(float(gt.luminance))))
     z = (float(luminance(rgb)) - float(gt.luminance)) / se if se > 0 else None
     return ExactRecord(tuple(float(x) for x in rgb), tuple(float(x) for x in spec), tuple(float(x) for x in spec_se),
                        int(pairs), z)

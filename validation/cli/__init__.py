@@ -23,7 +23,7 @@ cases finished so far (the journals hold them for a resume). Bad input (a suite 
 an unusable libLLVM) ends with one line on stderr and exit status 2: each sub-command imports what
 it needs when it runs, inside :func:`main`'s error handling, so that nothing fails before it can be
 reported. Anything else is a bug: one line (``internal error: ...``), its traceback in ``OUT/error.log``
-(or ``./decorval-error.log``), exit status 70.
+(or ``~/.cache/decorval/error.log``: nothing is written outside ``--out`` and the cache), exit status 70.
 
 May import every layer: :mod:`validation.run`, :mod:`validation.report`, :mod:`validation.bench` and
 what they build on.
@@ -86,13 +86,14 @@ def _interrupt_in(exc: BaseException):
 
 def internal_error(exc: BaseException, args) -> int:
     """A bug, not bad input: one line naming it and the log that holds its traceback (``OUT/error.log``
-    of a command with ``--out``, else ``./decorval-error.log``); exit :data:`EXIT_INTERNAL`."""
+    of a command with ``--out``, else ``~/.cache/decorval/error.log``); exit :data:`EXIT_INTERNAL`."""
     import traceback
     from pathlib import Path
     out = getattr(args, "out", None)
-    log = Path(out) / "error.log" if out and Path(out).is_dir() else Path("decorval-error.log")
+    log = Path(out) / "error.log" if out and Path(out).is_dir() else Path.home() / ".cache" / "decorval" / "error.log"
     text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
     try:
+        log.parent.mkdir(parents=True, exist_ok=True)
         with open(log, "a") as fh:
             fh.write(f"decorval {' '.join(sys.argv[1:])}\n{text}\n")
         where = f"details in {log}"

@@ -30,6 +30,15 @@ spot ``target``                   >= 1 mm from the    the spot's axis is their d
 ``decors.height_scale_m``         [0, 1] m            metres per unit of height
 ``images.table_size_m``           [0.01, 100] m       the display's table
 ``gate.tolerance_pp``             [0, 100]            percentage points of relative error
+``physical.ior``                  (1, 4]              index 1 is no coating (Mitsuba refuses it)
+``envmaps.lights``                at most 64, once    the shader's light loop
+cases (envmaps x materials x      at most 200,000     results.json stays readable (about 5 kB a case)
+theta x phi)
+``sweep`` angles                  each once           a case is keyed by them (-0 is 0)
+env map texels                    [0, 1e9]            the sun is ~2e7 W/m^2/sr; Mitsuba's float32 CDF of a
+                                                      16k map of 1e9 stays finite (:mod:`validation.io.exr`)
+env map peak above the horizon    >= 1e-18            L^2 (the GT's second moment) must stay a normal
+                                                      float32; a darker map is black
 ================================  ==================  =========================================================
 """
 from __future__ import annotations
@@ -50,3 +59,6 @@ REPEAT_RANGE_M = (1e-4, 1000.0)
 MAX_HEIGHT_SCALE_M = 1.0
 TABLE_RANGE_M = (0.01, 100.0)
 MAX_TOLERANCE_PP = 100.0
+MAX_LIGHTS = 64
+MAX_CASES = 200_000
+MIN_PEAK_RADIANCE = 1e-18

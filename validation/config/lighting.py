@@ -29,6 +29,8 @@ def load_lights(items, f) -> dict:
         unknown_keys(t, allowed, f, k)
         required(t, ("name", "position", "intensity") + (("target",) if kind == "spot" else ()), f, k)
         name = check_name(t["name"], f, k + "name")
+        if name in out:
+            raise SuiteError(f"{f}: {k}name = {shown(name)}: a light of that name is defined before; each name once")
         pos = vec3(t["position"], f, k + "position", -B.MAX_COORD_M, B.MAX_COORD_M)
         if pos[2] < B.MIN_LIGHT_Z_M:
             raise SuiteError(f"{f}: {k}position = {list(pos)}: the light must be above the decor "
@@ -71,11 +73,14 @@ def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:
     names = e.get("lights", [])
     if not isinstance(names, list) or any(not isinstance(n, str) or n not in lights for n in names):
         raise SuiteError(f"{f}: {k}lights = {shown(names)}: expected a list of [[lights]] names "
-                         f"(defined: {', '.join(lights) or 'none'})")
+                         f"(defined: {shown(', '.join(lights) or 'none', 200)})")
+    if len(set(names)) != len(names) or len(names) > B.MAX_LIGHTS:
+        raise SuiteError(f"{f}: {k}lights: {len(names)} names; each light once and at most {B.MAX_LIGHTS}")
     shining = tuple(lights[n] for n in names)
-    if not np.any(rgb[: (rgb.shape[0] + 1) // 2 + 1] > 0) and not any(map(lights_patch, shining)):
-        raise SuiteError(f"{f}: {k}file: the map is black above the horizon and no light of the env map reaches "
-                         f"the patch, so every GT would be 0 and relative errors undefined (add a light to it)")
+    if not np.any(rgb[: (rgb.shape[0] + 1) // 2 + 1] >= B.MIN_PEAK_RADIANCE) and not any(map(lights_patch, shining)):
+        raise SuiteError(f"{f}: {k}file: the map is black above the horizon (no texel >= {B.MIN_PEAK_RADIANCE:g}) and "
+                         f"no light of the env map reaches the patch, so every GT would be 0 and relative errors "
+                         f"undefined (add a light to it)")
     return EnvmapSpec(check_name(e["name"], f, k + "name"), file,
                       float(number(e.get("rotation_deg", 0.0), f, k + "rotation_deg", -B.MAX_TURN_DEG, B.MAX_TURN_DEG)),
                       shining, clamp)

@@ -48,7 +48,12 @@ def load_sweep(sw, f) -> tuple:
         v = sw.get(key, [0.0] if key == "phi_deg" else None)
         if not isinstance(v, list) or not v:
             raise SuiteError(f"{f}: sweep.{key}: expected a non-empty list of degrees")
-        angles[key] = tuple(float(number(a, f, f"sweep.{key}", lo, hi)) for a in v)
+        angles[key] = tuple(float(number(a, f, f"sweep.{key}", lo, hi)) + 0.0 for a in v)  # -0.0 is 0.0
+        seen = set()
+        for a in angles[key]:
+            if a in seen:
+                raise SuiteError(f"{f}: sweep.{key}: {a:g} appears twice; each angle once")
+            seen.add(a)
     return angles["theta_deg"], angles["phi_deg"]
 
 

@@ -68,6 +68,7 @@ from pathlib import Path
 from ..io.errors import InputError
 from ..io.files import read_input
 
+from .bounds import MAX_CASES
 from .checks import unique_names
 from .decors import load_decors, load_images
 from .lighting import load_envmaps, load_lights
@@ -94,6 +95,10 @@ def load_suite(path) -> Suite:
     unique_names("envmaps", envs, path)
     unique_names("materials", mats, path)
     theta_deg, phi_deg = load_sweep(data["sweep"], path)
+    n_cases = len(envs) * len(mats) * len(theta_deg) * len(phi_deg)
+    if n_cases > MAX_CASES:
+        raise SuiteError(f"{path}: {n_cases} cases (envmaps x materials x theta x phi); at most {MAX_CASES}, so "
+                         f"that results.json stays readable (about 5 kB a case)")
     settings = load_settings(data.get("settings", {}), path)
     check_combinations(settings, top["pareto"], f"{path}: pareto")
     decors = load_decors(data.get("decors", []), path)

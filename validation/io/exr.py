@@ -17,6 +17,9 @@ from .files import input_file
 
 #: Smallest env map accepted (columns x rows).
 MIN_ENVMAP = (8, 4)
+#: Largest radiance of an env map texel: the sun is about 2e7 W/m^2/sr, and Mitsuba's float32 sampling CDF
+#: of a 16k map of 1e9 stays finite.
+MAX_RADIANCE = 1e9
 
 
 #: The most pixels of an image read (16384 x 8192): its header is checked before any pixel is read.
@@ -123,7 +126,8 @@ def write_exr_rgb(path, rgb: np.ndarray) -> None:
 def read_envmap(path, clamp_bad_pixels: bool = False) -> np.ndarray:
     """An environment map: :func:`read_exr_rgb` plus the checks of an equirect radiance map.
 
-    Refused, with one line naming the file: fewer than 8 x 4 texels; width not twice the height;
+    Refused, with one line naming the file: fewer than 8 x 4 texels; width not twice the height; texels
+    brighter than :data:`MAX_RADIANCE`;
     NaN, infinite or negative pixels (with their count and the first one's row and column), unless
     ``clamp_bad_pixels`` (a suite's ``envmaps[i].clamp_bad_pixels = true``, ``decorval sh
     --clamp-bad-pixels``) -- then NaN and negative values become 0 and +inf the largest finite value
@@ -135,6 +139,11 @@ def read_envmap(path, clamp_bad_pixels: bool = False) -> np.ndarray:
         raise InputError(f"{path}: {W}x{H} texels: an env map needs at least {MIN_ENVMAP[0]}x{MIN_ENVMAP[1]}")
     if W != 2 * H:
         raise InputError(f"{path}: {W}x{H} texels: an equirectangular env map is twice as wide as high (2:1)")
+    bright = np.isfinite(rgb) & (rgb > MAX_RADIANCE)
+    if bright.any():
+        r, c = (int(x) for x in np.argwhere(bright.any(axis=-1))[0])
+        raise InputError(f"{path}: {int(bright.any(axis=-1).sum())} pixels brighter than {MAX_RADIANCE:g} (first at "
+                         f"row {r}, column {c}: {rgb[r, c].tolist()}); radiance is at most {MAX_RADIANCE:g}")
     bad = ~np.isfinite(rgb) | (rgb < 0)
     if bad.any():
         n = int(bad.any(axis=-1).sum())

@@ -132,7 +132,7 @@ def _normals(raw: np.ndarray, path: Path) -> np.ndarray:
 
 def load_maps(folder, name: str, repeat_m, uniform: dict, height_scale_m: float | None = None) -> DecorMaps:
     """Maps from ``folder`` (module docstring); ``uniform`` gives values for absent maps
-    (``base_color``, ``roughness``, ``metallic``). Raises ValueError naming the file."""
+    (``base_color``, ``roughness``, ``metallic``). Raises InputError (one line) naming the file."""
     folder = input_folder(folder, "decor map folder")
 
     def find(stem):
@@ -150,9 +150,9 @@ def load_maps(folder, name: str, repeat_m, uniform: dict, height_scale_m: float 
         arrays[k] = a
         shapes[k] = a.shape[:2]
     if not shapes:
-        raise ValueError(f"{folder}: no maps (base_color, roughness, metallic, normal or height .png/.exr)")
+        raise InputError(f"{folder}: no maps (base_color, roughness, metallic, normal or height .png/.exr)")
     if len(set(shapes.values())) > 1:
-        raise ValueError(f"{folder}: maps of different sizes: "
+        raise InputError(f"{folder}: maps of different sizes: "
                          + ", ".join(f"{found[k].name} {s[1]}x{s[0]}" for k, s in shapes.items()))
     H, W = next(iter(shapes.values()))
 
@@ -161,7 +161,7 @@ def load_maps(folder, name: str, repeat_m, uniform: dict, height_scale_m: float 
             a = _unit_range(arrays[k], found[k], k)
             return a if a.ndim == 2 else a[..., 0]
         if k not in uniform:
-            raise ValueError(f"{folder}: no {k} map and no uniform {k} in the suite")
+            raise InputError(f"{folder}: no {k} map and no uniform {k} in the suite")
         return np.full((H, W), float(uniform[k]), np.float32)
     if "base_color" in arrays:
         a = _unit_range(arrays["base_color"], found["base_color"], "base_color")
@@ -170,12 +170,12 @@ def load_maps(folder, name: str, repeat_m, uniform: dict, height_scale_m: float 
     elif "base_color" in uniform:
         c = np.broadcast_to(np.asarray(uniform["base_color"], np.float32), (H, W, 3))
     else:
-        raise ValueError(f"{folder}: no base_color map and no uniform base_color in the suite")
+        raise InputError(f"{folder}: no base_color map and no uniform base_color in the suite")
     if "normal" in arrays:
         n = _normals(arrays["normal"], found["normal"])
     elif "height" in arrays:
         if height_scale_m is None:
-            raise ValueError(f"{found['height']}: a height map needs height_scale_m (metres per unit)")
+            raise InputError(f"{found['height']}: a height map needs height_scale_m (metres per unit)")
         h = arrays["height"]
         n = normals_from_height((h if h.ndim == 2 else h[..., 0]) * height_scale_m, repeat_m)
     else:

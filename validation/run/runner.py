@@ -178,6 +178,8 @@ class SuiteRunner:
             return self._run()
 
     def _run(self) -> dict:
+        for tmp in [*self.out_dir.glob(".tmp-*"), *self.out_dir.glob("images/.tmp-*")]:
+            tmp.unlink(missing_ok=True)  # what a killed run's atomic writes left (io.files.atomic_write)
         self._signature = self.signature()
         done = self._resumable(self.journal_path, _angle_key)
         done_images = self._resumable(self.out_dir / "images.jsonl", _image_key)
