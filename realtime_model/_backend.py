@@ -69,6 +69,37 @@ def find_libllvm() -> list[tuple[int, str]]:
     return sorted(set(found), key=lambda t: (-t[0], t[1]))
 
 
+_PROBE = ("import ctypes, sys\n"
+          "lib = ctypes.CDLL(sys.argv[1])\n"
+          "v = [ctypes.c_uint() for _ in range(3)]\n"
+          "getattr(lib, 'LLVMGetVersion')(*[ctypes.byref(x) for x in v])\n"
+          "print(v[0].value)\n")
+
+
+def probe_libllvm(path: str) -> int | None:
+    """The major version of the libLLVM at ``path``, asked of the library itself (``LLVMGetVersion``) in a
+    separate process; :class:`BackendError` when it is not a regular file, not a shared library or not libLLVM.
+
+    drjit dies with a signal (SIGFPE) on a library that is not libLLVM; this refuses it in one line first."""
+    import stat
+    try:
+        st = os.stat(path)
+        with open(path, "rb") as fh:
+            magic = fh.read(4) if stat.S_ISREG(st.st_mode) else b""
+    except OSError as exc:
+        raise BackendError(f"DRJIT_LIBLLVM_PATH={path}: cannot be read ({exc.strerror}); {_FIX}") from None
+    if not stat.S_ISREG(st.st_mode) or magic != b"\x7fELF":
+        raise BackendError(f"DRJIT_LIBLLVM_PATH={path} is not a shared library (an ELF file); {_FIX}")
+    try:
+        r = subprocess.run([sys.executable, "-c", _PROBE, path], capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        return None  # cannot ask: leave it to drjit
+    if r.returncode != 0 or not r.stdout.strip().isdigit():
+        raise BackendError(f"DRJIT_LIBLLVM_PATH={path} is not a libLLVM (it does not load, or has no "
+                           f"LLVMGetVersion); {_FIX}")
+    return int(r.stdout.strip())
+
+
 def choose_libllvm(env_path: str | None, candidates: list[tuple[int, str]]) -> str:
     """Pick the libLLVM for drjit, or raise :class:`BackendError`.
 
@@ -84,6 +115,8 @@ def choose_libllvm(env_path: str | None, candidates: list[tuple[int, str]]) -> s
         if not os.path.exists(env_path):
             raise BackendError(f"DRJIT_LIBLLVM_PATH={env_path} does not exist; {_FIX}")
         major = llvm_major(os.path.realpath(env_path)) or llvm_major(env_path)
+        if major is None or major >= MIN_LLVM_MAJOR:  # (LLVMGetVersion is new in 16)
+            major = probe_libllvm(env_path) or major
         if major is not None and major < MIN_LLVM_MAJOR:
             raise BackendError(
                 f"DRJIT_LIBLLVM_PATH={env_path} is libLLVM {major}, which aborts drjit's JIT "

@@ -1,3 +1,5 @@
+import sys
+
 import pytest
 
 from realtime_model._backend import BackendError, MIN_LLVM_MAJOR, choose_libllvm, llvm_major
@@ -44,7 +46,29 @@ def test_user_path_missing_is_refused():
         choose_libllvm("/nonexistent/libLLVM-19.so", [])
 
 
-def test_user_path_to_good_version_is_kept(tmp_path):
-    good = tmp_path / "libLLVM-19.so"
-    good.write_bytes(b"")
-    assert choose_libllvm(str(good), []) == str(good)
+def test_user_path_to_good_version_is_kept():
+    from realtime_model._backend import find_libllvm
+    good = [p for major, p in find_libllvm() if major >= 16]
+    if not good:
+        pytest.skip("no libLLVM >= 16 on this machine")
+    assert choose_libllvm(good[0], []) == good[0]
+
+
+@pytest.mark.parametrize("make", ["text", "empty", "folder", "elf_not_llvm", "link_to_nothing"])
+def test_user_path_that_is_no_libllvm_is_one_line_of_bad_input(tmp_path, make):
+    """drjit dies with SIGFPE on a library that is not libLLVM: such a path is refused before it loads one."""
+    import shutil
+    p = tmp_path / "libLLVM-19.so"
+    if make == "text":
+        p.write_text("not a library\n")
+    elif make == "empty":
+        p.write_bytes(b"")
+    elif make == "folder":
+        p.mkdir()
+    elif make == "elf_not_llvm":
+        shutil.copy(sys.executable, p)
+    else:
+        p.symlink_to(tmp_path / "nothing")
+    with pytest.raises(BackendError) as exc:
+        choose_libllvm(str(p), [])
+    assert "\n" not in str(exc.value) and "DRJIT_LIBLLVM_PATH" in str(exc.value)

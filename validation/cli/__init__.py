@@ -44,6 +44,8 @@ from .common import Parser
 EXIT_BAD_INPUT = 2
 #: Exit status after SIGTERM (128 + 15, as a shell reports a process the signal ended).
 EXIT_TERMINATED = 143
+#: Exit status when stdout's reader went away (128 + SIGPIPE).
+EXIT_BROKEN_PIPE = 141
 #: Exit status of a bug (an unexpected exception): EX_SOFTWARE of sysexits.h.
 EXIT_INTERNAL = 70
 #: One module per sub-command, each with ``add_parser(sub)`` and ``main(args)``.
@@ -131,6 +133,10 @@ def main(argv=None) -> int:
         return args.func(args)
     except KeyboardInterrupt as exc:
         return _interrupted(exc)
+    except BrokenPipeError:  # stdout closed by its reader (``decorval sh ... | head``): stop quietly, as Unix tools do
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except (InputError, BackendError) as exc:
         return _bad_input(exc)
     except Exception as exc:
