@@ -9,6 +9,8 @@ D50, which that reading turns into a +17 % red, -28 % blue cast).
 """
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import OpenEXR
 
@@ -41,15 +43,36 @@ def _open_exr(path):
     if magic != b"\x76\x2f\x31\x01":
         raise InputError(f"{path}: not an OpenEXR file (no EXR magic number)")
     _check_header(path, _exr_file(path, header_only=True))
-    return _exr_file(path)
+    f = _exr_file(path)
+    if len(f.parts) != 1:  # the pixels of the part could not be read
+        raise InputError(f"{path}: not a readable OpenEXR file, truncated or damaged (its pixel data)")
+    return f
 
 
 def _exr_file(path, header_only: bool = False):
     try:
-        return OpenEXR.File(str(path), header_only=header_only)
+        with _quiet_stderr():  # OpenEXR prints its own warnings on damaged files; ours is the one line
+            return OpenEXR.File(str(path), header_only=header_only)
     except Exception as exc:  # OpenEXR raises a bare Exception for unreadable files
         raise InputError(f"{path}: not a readable OpenEXR file, truncated or damaged "
                          f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})") from None
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """File descriptor 2 sent to /dev/null while the block runs (C++ libraries write to it directly)."""
+    import os
+    import sys
+    sys.stderr.flush()
+    saved = os.dup(2)
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(null)
 
 
 def _check_header(path, f) -> None:
@@ -161,9 +184,14 @@ def read_envmap(path, clamp_bad_pixels: bool = False) -> np.ndarray:
 def read_exr_any(path) -> np.ndarray:
     """An EXR map as float32: ``(H, W)`` for one channel (Y, or any single one), ``(H, W, 3)`` for RGB."""
     f = _open_exr(path)
-    ch = f.channels()
-    if sorted(ch) in (["RGB"], ["B", "G", "R"]):
-        return read_exr_rgb(path)
-    if len(ch) == 1:
-        return np.ascontiguousarray(np.asarray(next(iter(ch.values())).pixels), dtype=np.float32)
+    try:
+        ch = f.channels()
+        if sorted(ch) in (["RGB"], ["B", "G", "R"]):
+            return read_exr_rgb(path)
+        if len(ch) == 1:
+            return np.ascontiguousarray(np.asarray(next(iter(ch.values())).pixels), dtype=np.float32)
+    except InputError:
+        raise
+    except Exception as exc:
+        raise InputError(f"{path}: not a readable OpenEXR file, truncated or damaged ({exc})") from None
     raise InputError(f"{path}: channels {', '.join(sorted(ch))}: a map needs one channel or R, G, B")
