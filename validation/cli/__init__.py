@@ -22,7 +22,8 @@ Ctrl-C exits 130 and SIGTERM 143, each with one line, after ``results.json`` is 
 cases finished so far (the journals hold them for a resume). Bad input (a suite key, a missing file,
 an unusable libLLVM) ends with one line on stderr and exit status 2: each sub-command imports what
 it needs when it runs, inside :func:`main`'s error handling, so that nothing fails before it can be
-reported. Anything else is a bug: one line (``internal error: ...``), its traceback in ``OUT/error.log``
+reported. A full disk, a quota or a read-only or failing device while a run writes is one line and exit
+status 74 (the journal keeps the finished cases; the run resumes). Anything else is a bug: one line (``internal error: ...``), its traceback in ``OUT/error.log``
 (or ``~/.cache/decorval/error.log``: nothing is written outside ``--out`` and the cache), exit status 70.
 
 May import every layer: :mod:`validation.run`, :mod:`validation.report`, :mod:`validation.bench` and
@@ -31,6 +32,7 @@ what they build on.
 from __future__ import annotations
 
 import argparse
+import errno
 import signal
 import sys
 import threading
@@ -46,6 +48,10 @@ EXIT_BAD_INPUT = 2
 EXIT_TERMINATED = 143
 #: Exit status when stdout's reader went away (128 + SIGPIPE).
 EXIT_BROKEN_PIPE = 141
+#: Exit status when the machine cannot store what a run writes (a full disk, a quota, a read-only or failing
+#: device): EX_IOERR of sysexits.h.
+EXIT_IO = 74
+_IO_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO}
 #: Exit status of a bug (an unexpected exception): EX_SOFTWARE of sysexits.h.
 EXIT_INTERNAL = 70
 #: One module per sub-command, each with ``add_parser(sub)`` and ``main(args)``.
@@ -139,6 +145,16 @@ def main(argv=None) -> int:
         return EXIT_BROKEN_PIPE
     except (InputError, BackendError) as exc:
         return _bad_input(exc)
+    except OSError as exc:
+        interrupt = _interrupt_in(exc)
+        if interrupt is not None:
+            return _interrupted(interrupt)
+        if exc.errno not in _IO_ERRNOS:
+            return internal_error(exc, args)
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"decorval: error: cannot write{where}: {exc.strerror}; the cases finished so far are in the run's "
+              f"journal, and the run resumes once there is room", file=sys.stderr)
+        return EXIT_IO
     except Exception as exc:
         from ..run.runner import NonFiniteResults
         interrupt = _interrupt_in(exc)

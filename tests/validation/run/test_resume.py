@@ -187,3 +187,27 @@ def test_a_second_run_into_the_same_out_is_refused_while_the_first_is_alive(suit
     # the lock of a process that is gone is taken over, and released at the end
     assert main(["run", str(suite), "--out", str(out), "--quiet", "--no-gt-cache"]) == 0
     assert "taking it over" in capsys.readouterr().err and not (out / "run.lock").exists()
+
+
+def test_a_full_disk_is_one_line_and_loses_no_finished_case(suite, tmp_path, monkeypatch, capsys):
+    """ENOSPC while the journal grows: exit 74 with one line; the cases written before it resume."""
+    import errno
+    from validation.cli import main
+    from validation.io import files
+    from validation.run import runner
+    real, calls = files.append_jsonl, []
+
+    def append(path, record):
+        calls.append(path)
+        if len(calls) > 5:
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        real(path, record)
+    monkeypatch.setattr(runner, "append_jsonl", append)
+    out = tmp_path / "full"
+    assert main(["run", str(suite), "--out", str(out), "--quiet", "--no-gt-cache"]) == 74
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("decorval: error")]
+    assert len(err) == 1 and "No space left on device" in err[0] and "cases.jsonl" in err[0]
+    assert not list(out.glob(".tmp-*"))
+    monkeypatch.setattr(runner, "append_jsonl", real)
+    assert main(["run", str(suite), "--out", str(out), "--quiet", "--no-gt-cache"]) == 0
+    assert json.loads((out / "results.json").read_text())["resumed"]["cases"] == 5
