@@ -51,7 +51,7 @@ def _open_exr(path):
 
 def _exr_file(path, header_only: bool = False):
     try:
-        with _quiet_stderr():  # OpenEXR prints its own warnings on damaged files; ours is the one line
+        with _quiet_output():  # OpenEXR prints its own warnings on damaged files; ours is the one line
             return OpenEXR.File(str(path), header_only=header_only)
     except Exception as exc:  # OpenEXR raises a bare Exception for unreadable files
         raise InputError(f"{path}: not a readable OpenEXR file, truncated or damaged "
@@ -59,19 +59,23 @@ def _exr_file(path, header_only: bool = False):
 
 
 @contextlib.contextmanager
-def _quiet_stderr():
-    """File descriptor 2 sent to /dev/null while the block runs (C++ libraries write to it directly)."""
+def _quiet_output():
+    """Standard output and error silenced while the block runs: OpenEXR prints its warnings on damaged files
+    to file descriptor 1 from C++, which would corrupt ``--json`` output; decorval's one line says it."""
     import os
     import sys
+    sys.stdout.flush()
     sys.stderr.flush()
-    saved = os.dup(2)
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
     null = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(null, 2)
+        for fd in saved:
+            os.dup2(null, fd)
         yield
     finally:
-        os.dup2(saved, 2)
-        os.close(saved)
+        for fd, keep in saved.items():
+            os.dup2(keep, fd)
+            os.close(keep)
         os.close(null)
 
 
