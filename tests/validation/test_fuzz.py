@@ -126,6 +126,17 @@ def _paths(obj, prefix=()):
             yield from _paths(v, prefix + (i,))
 
 
+def _near(v):
+    """Values of ``v``'s type around it: an accepted suite is drawn as often as a refused one."""
+    if isinstance(v, bool):
+        return st.booleans()
+    if isinstance(v, int):
+        return st.integers(min(0, 2 * v) - 2, 2 * abs(v) + 2)
+    if isinstance(v, float):
+        return st.floats(-0.5 * abs(v) - 0.1, 2.0 * abs(v) + 0.1)
+    return st.just(v)
+
+
 @st.composite
 def suite_docs(draw):
     """The base suite with 1 to 4 edits: a value replaced, a key deleted or an unknown key added."""
@@ -136,8 +147,10 @@ def suite_docs(draw):
         parent = doc
         for k in path[:-1]:
             parent = parent[k]
-        action = draw(st.sampled_from(["replace", "replace", "replace", "delete", "add"]))
-        if action == "replace":
+        action = draw(st.sampled_from(["near", "near", "replace", "replace", "delete", "add"]))
+        if action == "near":  # a value of the same type near the original: legal or just beyond a bound
+            parent[path[-1]] = draw(_near(parent[path[-1]]))
+        elif action == "replace":
             parent[path[-1]] = draw(VALUES)
         elif action == "delete" and isinstance(parent, dict):
             del parent[path[-1]]
@@ -232,11 +245,14 @@ def _loaded_suite():
     return _SUITE[0]
 
 
+TARGETS = st.one_of(st.builds(lambda m, v: f"{m}<={v}", st.sampled_from(["p95_rel_error", "mean_rel_error", "x"]),
+                              st.one_of(ARG_VALUES, st.floats(0, 1).map(str))), st.text(max_size=30))
+
+
 @_settings(EXAMPLES)
 @given(st.lists(st.builds(lambda k, v: f"{k}={v}", KNOBS, ARG_VALUES), max_size=3),
        st.lists(st.builds(lambda k, vs: f"{k}={','.join(vs)}", KNOBS, st.lists(ARG_VALUES, max_size=4)), max_size=3),
-       st.one_of(st.builds(lambda m, v: f"{m}<={v}", st.sampled_from(["p95_rel_error", "mean_rel_error", "x"]),
-                           ARG_VALUES), st.text(max_size=30)))
+       TARGETS)
 def test_fuzz_set_vary_target(sets, varies, target):
     cli_property(sets, varies, target)
 
@@ -366,7 +382,10 @@ def results_docs(draw):
         parent = doc
         for k in path[:-1]:
             parent = parent[k]
-        if isinstance(parent, dict) and draw(st.booleans()):
+        how = draw(st.sampled_from(["near", "near", "delete", "replace"]))
+        if how == "near":
+            parent[path[-1]] = draw(_near(parent[path[-1]]))
+        elif how == "delete" and isinstance(parent, dict):
             del parent[path[-1]]
         else:
             parent[path[-1]] = draw(json_values)
@@ -402,7 +421,7 @@ def test_fuzz_campaign():
     many(given(st.binary(max_size=2000))(suite_bytes_property))()
     many(given(st.lists(st.builds(lambda k, v: f"{k}={v}", KNOBS, ARG_VALUES), max_size=3),
                st.lists(st.builds(lambda k, vs: f"{k}={','.join(vs)}", KNOBS, st.lists(ARG_VALUES, max_size=4)),
-                        max_size=3), st.text(max_size=30))(cli_property))()
+                        max_size=3), TARGETS)(cli_property))()
     many(given(exr_files(), st.booleans())(envmap_property))()
     many(given(st.dictionaries(st.sampled_from(["base_color.png", "roughness.png", "normal.png", "normal.exr"]),
                                st.one_of(png_files(), exr_files()), min_size=1, max_size=3))(maps_property))()
