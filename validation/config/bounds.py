@@ -32,13 +32,14 @@ spot ``target``                   >= 1 mm from the    the spot's axis is their d
 ``gate.tolerance_pp``             [0, 100]            percentage points of relative error
 ``physical.ior``                  (1, 4]              index 1 is no coating (Mitsuba refuses it)
 ``envmaps.lights``                at most 64, once    the shader's light loop
-cases (envmaps x materials x      at most 200,000     results.json stays readable (about 5 kB a case)
-theta x phi)
+cases (envmaps x materials x      at most 50,000      results.json (about 5 kB a case) stays small enough for
+theta x phi)                                          the reader, the report and the gate to hold in memory
 ``sweep`` angles                  each once           a case is keyed by them (-0 is 0)
 env map texels                    [0, 1e9]            the sun is ~2e7 W/m^2/sr; Mitsuba's float32 CDF of a
                                                       16k map of 1e9 stays finite (:mod:`validation.io.exr`)
 env map peak above the horizon    >= 1e-18            L^2 (the GT's second moment) must stay a normal
-                                                      float32; a darker map is black
+                                                      float32; a darker map is black. The pole row does not
+                                                      count: Mitsuba samples a texel by L sin(theta), 0 there
 ================================  ==================  =========================================================
 """
 from __future__ import annotations
@@ -60,5 +61,5 @@ MAX_HEIGHT_SCALE_M = 1.0
 TABLE_RANGE_M = (0.01, 100.0)
 MAX_TOLERANCE_PP = 100.0
 MAX_LIGHTS = 64
-MAX_CASES = 200_000
+MAX_CASES = 50_000
 MIN_PEAK_RADIANCE = 1e-18

@@ -19,7 +19,8 @@ def number(v, file, key, lo=None, hi=None, hi_open=False, integer=False):
     if isinstance(v, bool) or not ok or not _finite(v):
         raise SuiteError(f"{file}: {key} = {shown(v)}: expected {'an integer' if integer else 'a finite number'}")
     if lo is not None and v < lo or hi is not None and (v >= hi if hi_open else v > hi):
-        rng = f"[{lo}, {hi}{')' if hi_open else ']'}" if hi is not None else f">= {lo}"
+        lo_t, hi_t = (f"{x:g}" if isinstance(x, float) else str(x) for x in (lo, hi))
+        rng = f"[{lo_t}, {hi_t}{')' if hi_open else ']'}" if hi is not None else f">= {lo_t}"
         raise SuiteError(f"{file}: {key} = {shown(v)}: must be in {rng}")
     return v
 

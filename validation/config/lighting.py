@@ -77,10 +77,11 @@ def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:
     if len(set(names)) != len(names) or len(names) > B.MAX_LIGHTS:
         raise SuiteError(f"{f}: {k}lights: {len(names)} names; each light once and at most {B.MAX_LIGHTS}")
     shining = tuple(lights[n] for n in names)
-    if not np.any(rgb[: (rgb.shape[0] + 1) // 2 + 1] >= B.MIN_PEAK_RADIANCE) and not any(map(lights_patch, shining)):
-        raise SuiteError(f"{f}: {k}file: the map is black above the horizon (no texel >= {B.MIN_PEAK_RADIANCE:g}) and "
-                         f"no light of the env map reaches the patch, so every GT would be 0 and relative errors "
-                         f"undefined (add a light to it)")
+    # rows 1 .. the horizon: row 0 lies on the pole, where Mitsuba's sampling weight (sin theta) is 0
+    if not np.any(rgb[1: (rgb.shape[0] + 1) // 2 + 1] >= B.MIN_PEAK_RADIANCE) and not any(map(lights_patch, shining)):
+        raise SuiteError(f"{f}: {k}file: the map is black above the horizon (no texel >= {B.MIN_PEAK_RADIANCE:g} "
+                         f"below the pole row) and no light of the env map reaches the patch, so the GT would be 0 "
+                         f"and relative errors undefined (add a light to it)")
     return EnvmapSpec(check_name(e["name"], f, k + "name"), file,
                       float(number(e.get("rotation_deg", 0.0), f, k + "rotation_deg", -B.MAX_TURN_DEG, B.MAX_TURN_DEG)),
                       shining, clamp)

@@ -98,7 +98,7 @@ def load_suite(path) -> Suite:
     n_cases = len(envs) * len(mats) * len(theta_deg) * len(phi_deg)
     if n_cases > MAX_CASES:
         raise SuiteError(f"{path}: {n_cases} cases (envmaps x materials x theta x phi); at most {MAX_CASES}, so "
-                         f"that results.json stays readable (about 5 kB a case)")
+                         f"that results.json (about 5 kB a case) stays small enough to read, report and gate")
     settings = load_settings(data.get("settings", {}), path)
     check_combinations(settings, top["pareto"], f"{path}: pareto")
     decors = load_decors(data.get("decors", []), path)

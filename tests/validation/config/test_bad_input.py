@@ -125,3 +125,44 @@ spp = 4
 """
     rc, err, suite = _run(tmp_path, capsys, text)
     _assert_one_line(rc, err, "decors[0].maps", "different sizes")
+
+
+def _map_with(rows: dict, h=8, w=16):
+    a = np.zeros((h, w, 3), np.float32)
+    for r, v in rows.items():
+        a[r] = v
+    return a
+
+
+@pytest.mark.parametrize("what,rgb", [
+    ("black", _map_with({})),
+    ("only below the horizon", _map_with({6: 5.0, 7: 5.0})),
+    ("only the pole row", _map_with({0: 1000.0})),
+    ("denormal", _map_with({r: 1e-40 for r in range(8)})),
+])
+def test_a_map_that_lights_nothing_is_refused_before_rendering(tmp_path, capsys, good_suite, what, rgb):
+    """Every GT of such a map is 0 (Mitsuba samples a texel by L sin theta: the pole row never), so no relative
+    error is defined: refused when the suite is read, unless a light of the map reaches the patch."""
+    env = _good_env(tmp_path, rgb=rgb)
+    _assert_one_line(*_run(tmp_path, capsys, good_suite(env))[:2], "black above the horizon", "envmaps[0].file")
+
+
+def test_a_black_map_with_a_light_on_the_patch_runs(tmp_path, capsys, good_suite):
+    env = _good_env(tmp_path, rgb=_map_with({}))
+    light = '[[lights]]\nname = "bulb"\ntype = "point"\nposition = [0.2, 0.0, 0.5]\nintensity = [1.0, 1.0, 1.0]\n'
+    text = good_suite(env, env_extra='lights = ["bulb"]', extra=light)
+    rc, err, _ = _run(tmp_path, capsys, text)
+    assert rc == 0, err
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (("theta_deg = [0, 60]", "theta_deg = [60, 60.0]"), "60 appears twice"),
+    (("phi_deg = [0]", "phi_deg = [0.0, -0.0]"), "0 appears twice"),
+    (("spp = 8", "spp = 100000000"), "spp = 100000000: must be in [2, 16777216]"),
+    (("gt_pixels = 4", "gt_pixels = 4\nname2 = 1"), "name2: unknown key"),
+    (('name = "room"', 'name = "ro\\u0000om"'), "control characters"),
+    (("theta_deg = [0, 60]", "theta_deg = [0, 89.95]"), "must be in [0, 89.9]"),
+])
+def test_values_beyond_the_schema_bounds(tmp_path, capsys, good_suite, edit, needle):
+    env = _good_env(tmp_path)
+    _assert_one_line(*_run(tmp_path, capsys, good_suite(env, edit))[:2], needle)
