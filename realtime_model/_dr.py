@@ -27,6 +27,10 @@ else:
 
 import drjit as dr  # noqa: E402,F401  (re-exported)
 
+if BACKEND == "cuda" and not dr.has_backend(dr.JitBackend.CUDA):
+    raise BackendError("DECORVAL_BACKEND=cuda: drjit finds no CUDA device or driver on this machine; unset it "
+                       "(the CPU, llvm, is the default)")
+
 _types = importlib.import_module(f"drjit.{BACKEND}.ad")
 Array2f, Array3f, ArrayXf, Bool = _types.Array2f, _types.Array3f, _types.ArrayXf, _types.Bool
 Float, Float64, TensorXf, UInt32 = _types.Float, _types.Float64, _types.TensorXf, _types.UInt32

@@ -152,8 +152,9 @@ def main(argv=None) -> int:
         if exc.errno not in _IO_ERRNOS:
             return internal_error(exc, args)
         where = f" {exc.filename}" if exc.filename else ""
-        print(f"decorval: error: cannot write{where}: {exc.strerror}; the cases finished so far are in the run's "
-              f"journal, and the run resumes once there is room", file=sys.stderr)
+        print(f"decorval: error: cannot {'read' if exc.errno == errno.EIO else 'write'}{where}: {exc.strerror}; the "
+              f"cases finished so far are in the run's journal, and the run resumes once the disk is fixed",
+              file=sys.stderr)
         return EXIT_IO
     except Exception as exc:
         from ..run.runner import NonFiniteResults

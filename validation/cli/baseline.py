@@ -10,13 +10,14 @@ message that says why the new numbers are right.
 from __future__ import annotations
 
 import gzip
+import os
 import re
 import shutil
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
-from ..io.errors import InputError
+from ..io.errors import InputError, shown
 
 #: The image files the gate reads (``files`` keys of an image record).
 IMAGE_FILES = ("gt", "rt", "gt_stderr")
@@ -43,11 +44,13 @@ def accept(run_dir, root="reports/baselines") -> Path:
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", suite):
         raise InputError(f"{src}: suite name {suite!r} cannot name a baseline folder (allowed: letters, digits, "
                          f"'_', '.', '-', not first)")
+    inside = os.path.realpath(run_dir)
     for im in data.get("images", []):
         for k in IMAGE_FILES:
-            f = run_dir / im["files"].get(k, "")
-            if not f.resolve().is_relative_to(run_dir.resolve()) or f.resolve() == run_dir.resolve():
-                raise InputError(f"{src}: image file {im['files'].get(k)!r} is not inside the run's directory")
+            rel = im["files"].get(k, "")
+            f = os.path.realpath(run_dir / rel) if isinstance(rel, str) and "\0" not in rel else inside
+            if not Path(f).is_relative_to(inside) or f == inside:
+                raise InputError(f"{src}: image file {shown(rel)} is not a file inside the run's directory")
     missing = [str(run_dir / im["files"][k]) for im in data.get("images", []) for k in IMAGE_FILES
                if not (run_dir / im["files"][k]).is_file()]
     if missing:

@@ -14,6 +14,8 @@ def gt_cache(args):
         return None
     from ..gt.cache import GTCache
     from ..io.files import output_folder
+    if args.gt_cache is not None and not args.gt_cache.strip():
+        raise InputError("--gt-cache is an empty path; name a folder, or --no-gt-cache")
     cache = GTCache(args.gt_cache)
     output_folder(cache.root, "GT cache (--gt-cache, or $DECORVAL_GT_CACHE)")
     return cache

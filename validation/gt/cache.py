@@ -163,10 +163,10 @@ def through(cache: GTCache | None, doc: dict, render, result_type=None):
     if cache is None:
         return render(), False
     key = cache.key(doc)
-    hit = cache.get_arrays(key) if result_type is None else cache.get(key)
+    hit = _usable(cache, key, result_type)
     if hit is not None:
         cache.hits += 1
-        return (hit if result_type is None else result_type.from_json(hit)), True
+        return hit, True
     cache.misses += 1
     result = render()
     if result_type is None:
@@ -174,3 +174,23 @@ def through(cache: GTCache | None, doc: dict, render, result_type=None):
     else:
         cache.put(key, result.to_json())
     return result, False
+
+
+def _usable(cache: GTCache, key: str, result_type):
+    """The cached result of ``key`` if it is one of ``result_type`` (or arrays) with finite numbers, else None;
+    an entry that passes its checksum but is not such a result (written by other code, or by hand) counts as
+    damaged and is rendered again."""
+    hit = cache.get_arrays(key) if result_type is None else cache.get(key)
+    if hit is None:
+        return None
+    try:
+        value = hit if result_type is None else result_type.from_json(hit)
+        numbers = (list(hit.values()) if result_type is None
+                   else [np.asarray(v, np.float64) for v in dataclasses.astuple(value)
+                         if isinstance(v, (int, float, tuple)) and not isinstance(v, bool)])
+        if all(np.all(np.isfinite(np.asarray(a, np.float64))) for a in numbers):
+            return value
+    except (KeyError, TypeError, ValueError, AttributeError):
+        pass
+    cache._damaged(cache._path(key, ".json" if result_type is not None else ".npz"))
+    return None

@@ -124,7 +124,13 @@ def read_exr_rgb(path) -> np.ndarray:
         raise InputError(f"{path}: not a readable OpenEXR file, truncated or damaged ({exc})") from None
     rgb = np.asarray(rgb, dtype=np.float64)
     if chroma is not None:
-        M = to_rec709_matrix(chroma)
+        try:
+            M = to_rec709_matrix(chroma)
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+            M = None
+        if M is None or not np.all(np.isfinite(M)):
+            raise InputError(f"{path}: its chromaticities attribute {np.asarray(chroma).round(4).tolist()} is no "
+                             f"colour space (primaries and white in the CIE xy plane, a triangle around the white)")
         if not np.allclose(M, np.eye(3), atol=1e-6):
             rgb = rgb @ M.T
     return np.ascontiguousarray(rgb, dtype=np.float32)

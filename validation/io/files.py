@@ -92,6 +92,8 @@ def read_input(path, what: str, limit: int) -> bytes:
 def output_folder(path, what: str) -> Path:
     """``path`` made (with its parents) and shown to be a folder a file can be written in, else one line of
     :class:`InputError` (a regular file or a pipe in the way, a path under a file, a read-only place)."""
+    if not str(path).strip():
+        raise InputError(f"the {what} is an empty path; name a folder (\".\" for this one)")
     p = Path(path)
     try:
         p.mkdir(parents=True, exist_ok=True)
@@ -176,13 +178,22 @@ def read_jsonl_lines(path) -> list:
     """``(line number, record or None)`` of every line of a journal: None where the line is not a JSON object
     (cut short when a run was killed, or damaged)."""
     out = []
-    for n, line in enumerate(Path(path).read_text(errors="replace").splitlines(), 1):
+    raw = read_input(path, "journal", MAX_JOURNAL_BYTES)
+    for n, line in enumerate(raw.decode(errors="replace").splitlines(), 1):
         try:
-            rec = json.loads(line)
-        except ValueError:
+            rec = json.loads(line, parse_constant=_not_a_number)
+        except (ValueError, RecursionError):
             rec = None
         out.append((n, rec if isinstance(rec, dict) else None))
     return out
+
+
+#: The largest journal read back (a nightly run's is about 20 MB).
+MAX_JOURNAL_BYTES = 2 ** 31
+
+
+def _not_a_number(name: str):
+    raise ValueError(f"{name} is not a JSON number")
 
 
 def rewrite_jsonl(path, records) -> None:

@@ -59,6 +59,10 @@ def normals_from_height(height_m: np.ndarray, repeat_m) -> np.ndarray:
     return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
 
+#: The most texels of a decor map (8192 x 8192): the decor's maps and their float copies stay a few GB.
+MAX_MAP_PIXELS = 2 ** 26
+#: The maps a folder may hold, each as ``<stem>.png`` or ``<stem>.exr``.
+MAP_STEMS = ("base_color", "roughness", "metallic", "normal", "height")
 #: PNG modes (Pillow's) read as they are: grey, grey + alpha, RGB, RGBA (alpha dropped) and 16-bit grey.
 #: Palette images are expanded to their colours and 1-bit ones to grey; any other mode is refused.
 PNG_MODES = ("L", "LA", "RGB", "RGBA", "I;16", "I;16B", "I;16L", "I")
@@ -68,23 +72,26 @@ def _read(path: Path) -> np.ndarray:
     """A map file as float32, (H, W) or (H, W, 3): a PNG scaled to [0, 1] (8 or 16 bit), an EXR as stored.
 
     Any alpha channel is dropped. A file that is not the image its name says, an unknown PNG mode, an
-    image beyond :data:`~validation.io.exr.MAX_IMAGE_PIXELS` and an EXR with NaN or infinite texels are
+    image beyond :data:`MAX_MAP_PIXELS` and an EXR with NaN or infinite texels are
     one line of bad input."""
-    from .exr import MAX_IMAGE_PIXELS
     if path.suffix.lower() == ".exr":
         from .exr import read_exr_any
         a = read_exr_any(path)
+        if a.shape[0] * a.shape[1] > MAX_MAP_PIXELS:
+            raise InputError(f"{path}: {a.shape[1]}x{a.shape[0]} texels; a map has at most {MAX_MAP_PIXELS}")
         bad = ~np.isfinite(a)
         if bad.any():
             raise InputError(f"{path}: {int(bad.sum())} NaN or infinite values; a map must be finite")
     else:
-        a = _read_png(input_file(path, "PNG map"), MAX_IMAGE_PIXELS)
+        a = _read_png(input_file(path, "PNG map"), MAX_MAP_PIXELS)
     return a if a.ndim == 2 or a.shape[-1] >= 3 else a[..., 0]
 
 
 def _read_png(path: Path, max_pixels: int) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
     try:
+        with Image.open(path, formats=["PNG"]) as im:
+            im.verify()  # every chunk there and its CRC right: a file cut short is not read as a smaller one
         with Image.open(path, formats=["PNG"]) as im:
             if im.width * im.height > max_pixels:
                 raise InputError(f"{path}: {im.width}x{im.height} pixels; a map has at most {max_pixels}")
@@ -140,7 +147,7 @@ def load_maps(folder, name: str, repeat_m, uniform: dict, height_scale_m: float 
             if os.path.lexists(folder / (stem + ext)):  # a link or special file is named, not skipped
                 return folder / (stem + ext)
         return None
-    found = {k: find(k) for k in ("base_color", "roughness", "metallic", "normal", "height")}
+    found = {k: find(k) for k in MAP_STEMS}
     shapes = {}
     arrays = {}
     for k, p in found.items():

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import gzip
 import json
+import math
 import zlib
 from functools import lru_cache
 from importlib import resources
@@ -84,6 +85,20 @@ def _validator(version: int):
     return Draft202012Validator(results_schema(version))
 
 
+@lru_cache(maxsize=None)
+def _record_validator(kind: str):
+    from jsonschema import Draft202012Validator
+    schema = results_schema(SCHEMA_VERSION)
+    return Draft202012Validator({"$ref": f"#/$defs/{kind}", "$defs": schema["$defs"]})
+
+
+def record_error(record, kind: str) -> str | None:
+    """The first schema error of one journal record (``kind`` ``"case"`` or ``"image"``), or None if valid:
+    what a resumed run checks before it takes a record as finished."""
+    error = next(iter(_record_validator(kind).iter_errors(record)), None)
+    return None if error is None else f"{_json_path(error)}: {' '.join(error.message.split())[:MESSAGE_CHARS]}"
+
+
 def _json_path(error) -> str:
     return "$" + "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in error.absolute_path)
 
@@ -104,6 +119,13 @@ def schema_error(data, version: int = SCHEMA_VERSION) -> str | None:
 
 def _not_json(name: str):
     raise ValueError(f"{name} is not a JSON number: decorval writes NaN and infinity as null and lists them")
+
+
+def _finite_float(text: str) -> float:
+    v = float(text)
+    if not math.isfinite(v):
+        raise ValueError(f"{text[:40]} is beyond float64 (read as infinity): not a number decorval writes")
+    return v
 
 
 #: The largest results file read, as stored and once unzipped (a nightly run writes about 20 MB).
@@ -131,7 +153,8 @@ def read_results(path) -> dict:
         raise InputError(f"{path}: a directory without results.json")
     raw = read_input(path, "results file", MAX_RESULTS_BYTES)
     try:
-        data = json.loads(_gunzip(raw, MAX_RESULTS_BYTES) if path.suffix == ".gz" else raw, parse_constant=_not_json)
+        data = json.loads(_gunzip(raw, MAX_RESULTS_BYTES) if path.suffix == ".gz" else raw, parse_constant=_not_json,
+                          parse_float=_finite_float)
     except RecursionError:
         raise InputError(f"{path}: not a results file (JSON nested too deeply)") from None
     except (json.JSONDecodeError, UnicodeDecodeError, gzip.BadGzipFile, EOFError, zlib.error, ValueError) as exc:

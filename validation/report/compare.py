@@ -9,6 +9,7 @@ unchanged cases.
 from __future__ import annotations
 
 import json
+import os
 from collections import defaultdict
 from pathlib import Path
 
@@ -31,7 +32,7 @@ def image_loader(results_dir):
     """A function of an image record returning its arrays (``gt``, ``rt``, ``gt_stderr``) from ``results_dir``,
     or a one-line reason when a file is missing or unreadable. A file outside ``results_dir`` or a GT that is
     not finite is bad input (:class:`~validation.io.errors.InputError`)."""
-    from ..io.errors import InputError
+    from ..io.errors import InputError, shown
     from ..io.exr import read_exr_rgb
     root = Path(results_dir)
 
@@ -41,8 +42,10 @@ def image_loader(results_dir):
         for k in ("gt", "rt", "gt_stderr"):
             if k not in files:
                 return f"no {k} file in the record"
-            p = (root / files[k]).resolve()
-            if not p.is_relative_to(root.resolve()):
+            if not isinstance(files[k], str) or "\0" in files[k]:
+                raise InputError(f"{root}: image file {shown(files[k])}: not a file name")
+            p = Path(os.path.realpath(root / files[k]))  # (realpath: a link loop is no exception)
+            if not p.is_relative_to(os.path.realpath(root)):
                 raise InputError(f"{root / files[k]}: an image file outside the run's directory {root}")
             try:
                 out[k] = read_exr_rgb(p)
@@ -180,13 +183,18 @@ def compare_page(record: dict) -> str:
 def gate_banner(data: dict, results_dir) -> str | None:
     """The run report's line on its gate: the verdict and a link to ``compare.html``, when ``compare.json``
     beside the results is the gate of this very run (the same finish time), else None."""
+    from ..io.files import read_input
+    from ..records.compare import compare_error
     p = Path(results_dir) / "compare.json"
-    try:
-        record = json.loads(p.read_text())
-    except (OSError, ValueError):
+    if not p.exists():
         return None
-    if (not isinstance(record, dict) or record.get("kind") != "compare"
-            or record.get("current", {}).get("finished") != data.get("finished")):
+    try:
+        record = json.loads(read_input(p, "gate record", 1 << 28))
+    except (OSError, ValueError, RecursionError):  # (InputError is a ValueError)
+        return None
+    if not isinstance(record, dict) or compare_error(record) is not None:
+        return None
+    if record.get("kind") != "compare" or record["current"].get("finished") != data.get("finished"):
         return None
     n = record["counts"]
     style = VERDICT_STYLE["improved" if record["passed"] else "regressed"]

@@ -2,6 +2,8 @@
 and error pictures side by side (the PNGs the run wrote beside the results)."""
 from __future__ import annotations
 
+import os
+
 from .page import cell_color, esc, img, png_b64, signed_pct
 
 INTRO = ("<p>The decor covers the table's display; the eye is tracked and the camera is Kooima's off-axis "
@@ -53,13 +55,31 @@ def _noise(nz) -> list:
                                           f"<b>not met</b>: {nz['spp_needed']} spp would reach it.") + "</p>"]
 
 
+#: The largest picture a report embeds.
+MAX_PNG_BYTES = 64 * 2 ** 20
+
+
+def _png(results_dir, rel) -> bytes:
+    """The bytes of a PNG a record names, relative to the results directory: a path that leaves it, a file
+    that is not a regular one or not a PNG is a ValueError (the report says the picture is missing)."""
+    from ..io.files import read_input
+    root = os.path.realpath(results_dir)
+    p = os.path.realpath(os.path.join(root, str(rel)))
+    if os.path.commonpath([root, p]) != root or p == root:
+        raise ValueError(f"{rel}: outside the results directory")
+    data = read_input(p, "picture", MAX_PNG_BYTES)
+    if not data.startswith(b"\x89PNG\r\n\x1a\n"):
+        raise ValueError(f"{rel}: not a PNG")
+    return data
+
+
 def _pictures(r, results_dir) -> str:
     """GT, real-time and error PNGs of one image case, read from the results directory."""
     try:
-        pngs = [(alt, (results_dir / r["files"][key]).read_bytes()) for alt, key in PICTURES]
-    except (KeyError, OSError):  # older results, or the files were moved away: the table above still stands
+        pngs = [(alt, _png(results_dir, r["files"][key])) for alt, key in PICTURES]
+        attrs = f"width='{3 * int(r['width'])}' style='image-rendering:pixelated'"
+    except (KeyError, OSError, TypeError, ValueError):  # older results, or files moved away: the table still stands
         return f"<figure>(images of {esc(r['decor'])} / {esc(r['view'])} not found)</figure>"
-    attrs = f"width='{3 * r['width']}' style='image-rendering:pixelated'"
     return (f"<figure>{''.join(img(alt, png_b64(png), attrs) for alt, png in pngs)}<figcaption>"
             f"<code>{esc(r['decor'])}</code> / <code>{esc(r['envmap'])}</code> / <code>{esc(r['view'])}</code>"
             "</figcaption></figure>")

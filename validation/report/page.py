@@ -10,6 +10,7 @@ import base64
 import html
 import io
 import math
+import re
 
 import matplotlib
 
@@ -60,8 +61,14 @@ def figure_png(fig, dpi: int = 110) -> str:
 
 
 def img(alt: str, png_b64: str, attrs: str = "") -> str:
-    """An ``<img>`` embedding a base64 PNG; ``attrs`` are further attributes, written as given."""
+    """An ``<img>`` embedding a base64 PNG; ``attrs`` are further attributes, written as given. Text that is
+    not base64 (a results file may hold anything) embeds an empty picture, never markup."""
+    if not isinstance(png_b64, str) or not _BASE64.fullmatch(png_b64):
+        png_b64 = ""
     return f"<img alt='{esc(alt)}'{' ' + attrs if attrs else ''} src='data:image/png;base64,{png_b64}'>"
+
+
+_BASE64 = re.compile(r"[A-Za-z0-9+/]*={0,2}")
 
 
 def png_b64(data: bytes) -> str:

@@ -23,10 +23,11 @@ from ..cases.angle import AngleCases
 from ..config import Suite
 from ..gt.scene import gt_settings
 from ..io.errors import InputError
-from ..io.files import (append_jsonl, file_digest, non_finite_paths, read_jsonl_lines, rewrite_jsonl, source_digest,
-                        write_json)
+from ..io.files import (append_jsonl, file_digest, non_finite_paths, read_input, read_jsonl_lines, rewrite_jsonl,
+                        source_digest, write_json)
+from ..io.maps import MAP_STEMS
 from ..records.provenance import versions
-from ..records.results import SCHEMA_VERSION
+from ..records.results import SCHEMA_VERSION, record_error
 from . import progress as _progress
 
 #: Seconds between rewrites of results.json during a run (every case goes to cases.jsonl at once).
@@ -47,6 +48,11 @@ def _angle_key(r: dict) -> tuple:
 
 def _image_key(r: dict) -> tuple:
     return (r["decor"], r["envmap"], r["view"])
+
+
+#: The files a run writes into OUT (besides the images folder and what the report adds).
+OUT_FILES = ("run.lock", "run.json", "results.json", "cases.jsonl", "images.jsonl", "report.html", "compare.json",
+             "compare.html", "error.log")
 
 
 class _OutLock:
@@ -82,7 +88,7 @@ class _OutLock:
 
 def _lock_pid(path: Path) -> int | None:
     try:
-        return int(path.read_text().split()[0])
+        return int(read_input(path, "run lock", 64).split()[0])
     except (OSError, ValueError, IndexError):
         return None
 
@@ -135,8 +141,8 @@ class SuiteRunner:
         for env in self.suite.envmaps:
             h.update(file_digest(env.file).encode())
         for d in (self.suite.images.decors if self.suite.images is not None else ()):
-            if d.maps is not None:
-                for f in sorted(Path(d.maps).iterdir()):
+            if d.maps is not None:  # the files the maps are read from (io.maps), not whatever else lies there
+                for f in sorted(Path(d.maps) / f"{stem}{ext}" for stem in MAP_STEMS for ext in (".png", ".exr")):
                     if f.is_file():
                         h.update(f.name.encode() + file_digest(f).encode())
         h.update(json.dumps([self.suite.settings.as_dict(), self.data["versions"], self.suite.gt_seed],
@@ -144,20 +150,26 @@ class SuiteRunner:
         h.update(source_digest("validation", "realtime_model").encode())
         return h.hexdigest()
 
-    def _resumable(self, journal: Path, key_of) -> dict:
-        """Finished records of an interrupted run of the same signature (``run.json``), keyed by ``key_of``."""
+    def _resumable(self, journal: Path, key_of, kind: str) -> dict:
+        """Finished records of an interrupted run of the same signature (``run.json``), keyed by ``key_of``;
+        a record that is not one of ``kind`` (its schema) is computed again."""
         meta = self.out_dir / "run.json"
         if not self.resume or not journal.exists() or not meta.exists():
             return {}
         try:
-            if json.loads(meta.read_text()).get("signature") != self._signature:
+            doc = json.loads(read_input(meta, "run.json", 1 << 20))
+            if not isinstance(doc, dict):
+                raise ValueError("not an object")
+            if doc.get("signature") != self._signature:
                 return {}
-        except ValueError:
+        except (ValueError, RecursionError):
             _progress.resume_warning(f"{meta}: damaged; the finished cases in {journal.name} are computed again")
             return {}
         out, bad = {}, []
         for n, rec in read_jsonl_lines(journal):
             try:
+                if record_error(rec, kind) is not None:
+                    raise ValueError(n)
                 out[key_of(rec)] = rec
             except (TypeError, KeyError, ValueError):
                 bad.append(n)
@@ -174,6 +186,13 @@ class SuiteRunner:
         image cases already in the journals are taken from there, not computed again.
         """
         self.out_dir.mkdir(parents=True, exist_ok=True)
+        for name in OUT_FILES:  # a folder or a pipe where the run writes a file fails now, not mid-run
+            p = self.out_dir / name
+            if os.path.lexists(p) and not (p.is_file() and not p.is_symlink()):
+                raise InputError(f"{p}: not a regular file; the run writes one there (remove it, or give another "
+                                 f"--out)")
+        if os.path.lexists(self.out_dir / "images") and not (self.out_dir / "images").is_dir():
+            raise InputError(f"{self.out_dir / 'images'}: not a folder; the run writes image files into one there")
         with _OutLock(self.out_dir):
             return self._run()
 
@@ -181,8 +200,8 @@ class SuiteRunner:
         for tmp in [*self.out_dir.glob(".tmp-*"), *self.out_dir.glob("images/.tmp-*")]:
             tmp.unlink(missing_ok=True)  # what a killed run's atomic writes left (io.files.atomic_write)
         self._signature = self.signature()
-        done = self._resumable(self.journal_path, _angle_key)
-        done_images = self._resumable(self.out_dir / "images.jsonl", _image_key)
+        done = self._resumable(self.journal_path, _angle_key, "case")
+        done_images = self._resumable(self.out_dir / "images.jsonl", _image_key, "image")
         if done or done_images:
             self.data["resumed"] = {"cases": len(done), "images": len(done_images)}
             _progress.resuming(self.progress, len(done), len(done_images))
