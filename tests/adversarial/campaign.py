@@ -44,6 +44,8 @@ ENVMAPS = ROOT / "scenes" / "envmaps"
 ALLOWED = ("out", "cache", "home")
 FINDINGS = ("traceback", "internal", "crash", "hang", "lost", "outside", "wrong")
 CLASSES = ("bounds", "files", "late", "silent", "faults", "scale")
+#: The ids of the probes collected: their folders lie side by side, so a probe's check of its parent skips them.
+ALL_IDS: set = set()
 
 
 @dataclasses.dataclass
@@ -183,6 +185,8 @@ def all_probes(only=None, modules=None) -> list:
     dup = {i for i in ids if ids.count(i) > 1}
     if dup:
         raise SystemExit(f"duplicate probe ids: {sorted(dup)}")
+    for m in {sys.modules[__name__], sys.modules.get("campaign")} - {None}:  # (run as a script, it is __main__)
+        m.ALL_IDS.update(ids)
     return [p for p in probes if only is None or p.cls in only or p.id in only]
 
 

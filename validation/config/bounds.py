@@ -29,6 +29,7 @@ spot ``target``                   >= 1 mm from the    the spot's axis is their d
 ``decors.repeat_m``               [1e-4, 1000] m      one texture repeat
 ``decors.height_scale_m``         [0, 1] m            metres per unit of height
 ``images.table_size_m``           [0.01, 100] m       the display's table
+``images.width``, film height     8 .. 4096 pixels    the height follows the table's aspect
 ``gate.tolerance_pp``             [0, 100]            percentage points of relative error
 ``physical.ior``                  (1, 4]              index 1 is no coating (Mitsuba refuses it)
 ``envmaps.lights``                at most 64, once    the shader's light loop
@@ -61,5 +62,6 @@ MAX_HEIGHT_SCALE_M = 1.0
 TABLE_RANGE_M = (0.01, 100.0)
 MAX_TOLERANCE_PP = 100.0
 MAX_LIGHTS = 64
+MAX_FILM_SIDE = 4096
 MAX_CASES = 50_000
 MIN_PEAK_RADIANCE = 1e-18

@@ -100,8 +100,11 @@ def load_images(tab, decors: dict, envs: list, f):
     specs = tuple(decors[d] if d in decors else DecorSpec(d, d) for d in ds)
     ev = names("envmaps", [e.name for e in envs], "[[envmaps]] names")
     vw = names("views", list(VIEW_NAMES), "named views")
-    width = int(number(tab.get("width", 96), f, "images.width", 8, 4096, integer=True))
+    width = int(number(tab.get("width", 96), f, "images.width", 8, B.MAX_FILM_SIDE, integer=True))
     spp = int(number(tab.get("spp", 256), f, "images.spp", 2, B.MAX_SPP, integer=True))
     ts = pair_m(tab.get("table_size_m", [1.2, 0.7]), f, "images.table_size_m", "[width, depth]", *B.TABLE_RANGE_M)
+    if width * ts[1] / ts[0] > B.MAX_FILM_SIDE:  # the film's height follows the table's aspect
+        raise SuiteError(f"{f}: images.table_size_m = {list(ts)}: with width = {width} the film would be "
+                         f"{round(width * ts[1] / ts[0])} pixels high; at most {B.MAX_FILM_SIDE}")
     target = float(number(tab.get("noise_target", 0.05), f, "images.noise_target", 1e-4, 1.0))
     return ImagesSpec(specs, tuple(e for e in envs if e.name in ev), vw, width, spp, ts, target)
