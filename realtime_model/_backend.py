@@ -83,12 +83,13 @@ def probe_libllvm(path: str) -> int | None:
     drjit dies with a signal (SIGFPE) on a library that is not libLLVM; this refuses it in one line first."""
     import stat
     try:
-        st = os.stat(path)
-        with open(path, "rb") as fh:
-            magic = fh.read(4) if stat.S_ISREG(st.st_mode) else b""
+        magic = b""
+        if stat.S_ISREG(os.stat(path).st_mode):  # (a pipe is never opened: that would block)
+            with open(path, "rb") as fh:
+                magic = fh.read(4)
     except OSError as exc:
         raise BackendError(f"DRJIT_LIBLLVM_PATH={path}: cannot be read ({exc.strerror}); {_FIX}") from None
-    if not stat.S_ISREG(st.st_mode) or magic != b"\x7fELF":
+    if magic != b"\x7fELF":
         raise BackendError(f"DRJIT_LIBLLVM_PATH={path} is not a shared library (an ELF file); {_FIX}")
     try:
         r = subprocess.run([sys.executable, "-c", _PROBE, path], capture_output=True, text=True, timeout=60)

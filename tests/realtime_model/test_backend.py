@@ -54,7 +54,7 @@ def test_user_path_to_good_version_is_kept():
     assert choose_libllvm(good[0], []) == good[0]
 
 
-@pytest.mark.parametrize("make", ["text", "empty", "folder", "elf_not_llvm", "link_to_nothing"])
+@pytest.mark.parametrize("make", ["text", "empty", "folder", "elf_not_llvm", "link_to_nothing", "fifo"])
 def test_user_path_that_is_no_libllvm_is_one_line_of_bad_input(tmp_path, make):
     """drjit dies with SIGFPE on a library that is not libLLVM: such a path is refused before it loads one."""
     import shutil
@@ -67,6 +67,9 @@ def test_user_path_that_is_no_libllvm_is_one_line_of_bad_input(tmp_path, make):
         p.mkdir()
     elif make == "elf_not_llvm":
         shutil.copy(sys.executable, p)
+    elif make == "fifo":
+        import os
+        os.mkfifo(p)
     else:
         p.symlink_to(tmp_path / "nothing")
     with pytest.raises(BackendError) as exc:
