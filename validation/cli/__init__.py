@@ -23,8 +23,9 @@ cases finished so far (the journals hold them for a resume). Bad input (a suite 
 an unusable libLLVM) ends with one line on stderr and exit status 2: each sub-command imports what
 it needs when it runs, inside :func:`main`'s error handling, so that nothing fails before it can be
 reported. A full disk, a quota or a read-only or failing device while a run writes is one line and exit
-status 74 (the journal keeps the finished cases; the run resumes). Anything else is a bug: one line (``internal error: ...``), its traceback in ``OUT/error.log``
-(or ``~/.cache/decorval/error.log``: nothing is written outside ``--out`` and the cache), exit status 70.
+status 74 (the journal keeps the finished cases; the run resumes). Anything else is a bug: one line
+(``internal error: ...``), its traceback in ``OUT/error.log`` (or ``~/.cache/decorval/error.log``:
+nothing is written outside ``--out`` and the cache), exit status 70.
 
 May import every layer: :mod:`validation.run`, :mod:`validation.report`, :mod:`validation.bench` and
 what they build on.
@@ -98,7 +99,8 @@ def internal_error(exc: BaseException, args) -> int:
     import traceback
     from pathlib import Path
     out = getattr(args, "out", None)
-    log = Path(out) / "error.log" if out and Path(out).is_dir() else Path.home() / ".cache" / "decorval" / "error.log"
+    home_log = Path.home() / ".cache" / "decorval" / "error.log"
+    log = Path(out) / "error.log" if out and Path(out).is_dir() else home_log
     text = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
     try:
         log.parent.mkdir(parents=True, exist_ok=True)
