@@ -362,14 +362,33 @@ def test_fuzz_decor_map_reader(files):
 
 # --- results files -------------------------------------------------------------------------------
 
-RESULTS = json.loads((ROOT / "tests" / "fixtures" / "behaviour_results.json").read_text())
+_RESULTS = []
+
+
+def valid_results() -> dict:
+    """The results of a small run (one material, two views, one image case), made once: a valid file to
+    mutate."""
+    if not _RESULTS:
+        from validation.config import load_suite
+        from validation.run.runner import run_suite
+        doc = base_suite()
+        doc.update(pareto=[], lights=[doc["lights"][1]], materials=[doc["materials"][0]],
+                   sweep={"theta_deg": [30.0, 80.0]}, settings={})
+        doc["envmaps"][0]["lights"] = ["bulb"]
+        doc.pop("gate")
+        p = WORK / "results-suite.toml"
+        p.write_text(toml_doc(doc))
+        run_suite(load_suite(p), WORK / "results-run", progress=None)
+        _RESULTS.append(json.loads((WORK / "results-run" / "results.json").read_text()))
+    return _RESULTS[0]
 
 
 @st.composite
 def results_docs(draw):
-    """The behaviour fixture's results with 1 to 3 values replaced by hostile JSON values or removed."""
+    """A valid run's results with 1 to 3 values changed (near the original, replaced by hostile JSON values)
+    or removed."""
     import copy
-    doc = copy.deepcopy(RESULTS)
+    doc = copy.deepcopy(valid_results())
     json_values = st.recursive(st.one_of(st.none(), st.booleans(), st.integers(), st.floats(allow_nan=False,
                                                                                             allow_infinity=False),
                                          st.text(max_size=10)),
@@ -378,7 +397,7 @@ def results_docs(draw):
                                max_leaves=6)
     for _ in range(draw(st.integers(1, 3))):
         paths = [p for p in _paths(doc) if p]
-        path = draw(st.sampled_from(paths[:4000]))
+        path = draw(st.sampled_from(paths))
         parent = doc
         for k in path[:-1]:
             parent = parent[k]
