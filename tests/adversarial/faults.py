@@ -1,9 +1,10 @@
 """Fault injection: kill ``decorval run`` at random points and check that the resumed run ends as an
 uninterrupted one.
 
-Each trial starts a fresh run of a small suite (angle and image cases), sends SIGKILL, SIGINT or SIGTERM
-at a random moment, then, half the time, resumes it and kills it again within its first seconds (the
-resume window: the journals are rewritten before any new case starts), and finally resumes it to the end.
+Each trial starts a fresh run of a small suite (16 angle and 2 image cases), sends SIGKILL, SIGINT or
+SIGTERM at a random stage of it (:data:`STAGES`: after any number of finished cases, or in the finish),
+then, half the time, resumes it and kills it again within its first 1.5 s (the resume window: the
+journals are rewritten before any new case starts), and finally resumes it to the end.
 The final ``results.json`` must equal the uninterrupted run's in every value but times and dates, no
 finished case may be computed again (every journal line written before a kill is resumed, but the one
 being written), a SIGINT or SIGTERM must end with 130 or 143 and one line, and no temporary file may be
@@ -14,7 +15,6 @@ from __future__ import annotations
 import json
 import os
 import random
-import shutil
 import signal
 import subprocess
 import sys
@@ -91,12 +91,28 @@ def _lines(p: Path) -> int:
     return len([ln for ln in p.read_text().splitlines() if ln.strip()]) if p.exists() else 0
 
 
-def _kill_at(suite: Path, out: Path, at: float, sig) -> dict:
-    """Start a run into ``out``, send ``sig`` after ``at`` seconds; what happened."""
+#: Where a first kill lands: after k of the 16 angle cases are in the journal, after j of the 2 image cases,
+#: or in the finish (the summaries, the GT noise study, the report); a jitter of up to 0.4 s follows.
+ANGLE_CASES = 16
+STAGES = [("cases", k) for k in range(ANGLE_CASES)] + [("images", j) for j in range(2)] + [("finish", 2)]
+
+
+def _kill_at(suite: Path, out: Path, stage, delay: float, sig) -> dict:
+    """Start a run into ``out``; once it reaches ``stage`` (``("start", 0)``: at once), wait ``delay`` seconds
+    and send ``sig``. What happened: the signal, when, the exit status and the journals' lengths."""
     p = subprocess.Popen(command(suite, out), cwd=ROOT, env=env(), stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE, start_new_session=True)
-    time.sleep(at)
+    t0 = time.monotonic()
+    kind, n = stage
+    while kind != "start" and p.poll() is None and time.monotonic() - t0 < 300:
+        cases, images = _lines(out / "cases.jsonl"), _lines(out / "images.jsonl")
+        if (kind == "cases" and cases >= n) or (kind == "images" and cases >= ANGLE_CASES and images >= n) or (
+                kind == "finish" and images >= n):
+            break
+        time.sleep(0.02)
+    time.sleep(delay)
     ended_first = p.poll() is not None
+    at = time.monotonic() - t0
     if not ended_first:
         os.killpg(p.pid, sig) if sig == signal.SIGKILL else p.send_signal(sig)
     try:
@@ -104,8 +120,8 @@ def _kill_at(suite: Path, out: Path, at: float, sig) -> dict:
     except subprocess.TimeoutExpired:
         os.killpg(p.pid, signal.SIGKILL)
         return {"problem": f"{sig.name} at {at:.2f} s: no exit within 300 s"}
-    rec = {"signal": sig.name, "at_s": round(at, 2), "rc": p.returncode, "ended_first": ended_first,
-           "journal": _lines(out / "cases.jsonl"), "images": _lines(out / "images.jsonl")}
+    rec = {"signal": sig.name, "stage": f"{kind} {n}", "at_s": round(at, 2), "rc": p.returncode,
+           "ended_first": ended_first, "journal": _lines(out / "cases.jsonl"), "images": _lines(out / "images.jsonl")}
     lines = [ln for ln in err.splitlines() if ln.strip()]
     if "Traceback" in err:
         rec["problem"] = f"traceback: {lines[-1] if lines else ''}"
@@ -114,25 +130,14 @@ def _kill_at(suite: Path, out: Path, at: float, sig) -> dict:
     return rec
 
 
-def _landed(suite: Path, out: Path, at: float, sig, fresh: bool) -> dict:
-    """:func:`_kill_at`, sooner when the run ended before the signal came (a busy machine); a ``fresh`` run
-    starts again from nothing."""
-    for _ in range(4):
-        rec = _kill_at(suite, out, at, sig)
-        if not rec.get("ended_first"):
-            return rec
-        at /= 2
-        if fresh:
-            shutil.rmtree(out)
-    return rec
-
-
 def trial(suite: Path, whole: dict, seconds: float, folder: Path, rng: random.Random) -> dict:
-    """One kill (and, half the time, a second kill in the resume window), then the resume to the end."""
+    """A kill at a random stage of a fresh run; half the time a second one in the resume window (the first
+    1.5 s of the resumed run: imports, the suite, the signature and the journals' rewrite, before any new
+    case); then the resume to the end, compared with the uninterrupted run ``whole``."""
     out = folder / "out"
-    kills = [_landed(suite, out, rng.uniform(0.2, 0.85 * seconds), rng.choice(SIGNALS), True)]
+    kills = [_kill_at(suite, out, rng.choice(STAGES), rng.uniform(0.0, 0.4), rng.choice(SIGNALS))]
     if rng.random() < 0.5:
-        kills.append(_landed(suite, out, rng.uniform(0.0, min(3.0, 0.5 * seconds)), rng.choice(SIGNALS), False))
+        kills.append(_kill_at(suite, out, ("start", 0), rng.uniform(0.3, 1.5), rng.choice(SIGNALS)))
     before = (_lines(out / "cases.jsonl"), _lines(out / "images.jsonl"))
     r = subprocess.run(command(suite, out), cwd=ROOT, env=env(), capture_output=True, text=True, timeout=600)
     rec = {"kills": kills}
@@ -164,7 +169,7 @@ def campaign(folder: Path, n: int = 20, seed: int = 2026, progress=sys.stderr) -
         rec = trial(suite, whole, seconds, folder / f"trial{i:02d}", rng)
         out.append(rec)
         if progress:
-            print(f"trial {i}: {[(k['signal'], k['at_s'], k['rc']) for k in rec['kills']]} resumed "
+            print(f"trial {i}: {[(k['signal'], k['stage'], k['rc']) for k in rec['kills']]} resumed "
                   f"{rec.get('resumed')}: {rec['problems'] or 'identical'}", file=progress, flush=True)
     return out
 

@@ -22,7 +22,8 @@ def _reference():
 def _trial(seed: int):
     def run(folder: Path, env: dict):
         rec = faults.trial(*_reference(), folder / "out", random.Random(seed))  # (inside the allowed out/)
-        kills = ", ".join(f"{k['signal']} at {k['at_s']} s (exit {k['rc']})" for k in rec["kills"])
+        kills = ", ".join(f"{k.get('signal')} after {k.get('stage')} at {k.get('at_s')} s (exit {k.get('rc')})"
+                          for k in rec["kills"])
         problems = rec["problems"]
         if not problems:
             return "interrupt", f"{kills}; resumed {rec.get('resumed')}: identical"
