@@ -114,12 +114,13 @@ def internal_error(exc: BaseException, args) -> int:
     return EXIT_INTERNAL
 
 
-def _interrupted(exc: KeyboardInterrupt) -> int:
-    if isinstance(exc, Terminated):
-        print("decorval: terminated (SIGTERM); finished cases are in results.json and its journal", file=sys.stderr)
-        return EXIT_TERMINATED
-    print("decorval: interrupted; finished cases are in results.json", file=sys.stderr)
-    return 130
+def _interrupted(exc: KeyboardInterrupt, quiet: bool = False) -> int:
+    """Exit 143 after SIGTERM and 130 after Ctrl-C, with one line (none when ``quiet``: it was said)."""
+    terminated = isinstance(exc, Terminated) or signal.SIGTERM in _SIGNALS
+    if not quiet:
+        print("decorval: terminated (SIGTERM); finished cases are in results.json and its journal" if terminated
+              else "decorval: interrupted; finished cases are in results.json", file=sys.stderr)
+    return EXIT_TERMINATED if terminated else 130
 
 
 def _bad_input(exc: Exception) -> int:
@@ -130,6 +131,14 @@ def _bad_input(exc: Exception) -> int:
 
 
 def main(argv=None) -> int:
+    """The ``decorval`` command (``argv``: its arguments; None for the process's own)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt as exc:  # a signal in the last instant, after the command's own handling
+        return _interrupted(exc, quiet=bool(_SIGNALS) and len(_SIGNALS) > 1)
+
+
+def _main(argv) -> int:
     try:
         args = build_parser().parse_args(argv)
     except InputError as exc:
@@ -169,7 +178,9 @@ def main(argv=None) -> int:
         return 1
     finally:
         for s, handler in previous.items():
-            signal.signal(s, handler)
+            # the process's own command, once a signal came: a signal still pending (raised by Mitsuba's
+            # threads, or a second Ctrl-C) must not end the exit with a traceback or a status of -2
+            signal.signal(s, signal.SIG_IGN if argv is None and _SIGNALS else handler)
 
 
 if __name__ == "__main__":
