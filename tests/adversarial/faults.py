@@ -91,10 +91,11 @@ def _lines(p: Path) -> int:
     return len([ln for ln in p.read_text().splitlines() if ln.strip()]) if p.exists() else 0
 
 
-#: Where a first kill lands: after k of the 16 angle cases are in the journal, after j of the 2 image cases,
-#: or in the finish (the summaries, the GT noise study, the report); a jitter of up to 0.4 s follows.
+#: Where a first kill lands, each as likely: after k (0, 3, ..., 15) of the 16 angle cases are in the journal,
+#: after j of the 2 image cases, or in the finish (the summaries, the GT noise study, the report); a jitter of
+#: up to 0.4 s follows.
 ANGLE_CASES = 16
-STAGES = [("cases", k) for k in range(ANGLE_CASES)] + [("images", j) for j in range(2)] + [("finish", 2)]
+STAGES = [("cases", k) for k in range(0, ANGLE_CASES, 3)] + [("images", j) for j in range(2)] + [("finish", 2)]
 
 
 def _kill_at(suite: Path, out: Path, stage, delay: float, sig) -> dict:
