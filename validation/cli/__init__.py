@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import os
 import signal
 import sys
 import threading
@@ -78,6 +79,29 @@ _SIGNALS = []
 def _on_signal(signum, frame):
     _SIGNALS.append(signum)
     raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+#: The native modules a sub-command needs: imported with SIGINT and SIGTERM blocked (:func:`_import_native`).
+NATIVE = {"run": ("validation.gt.variant",), "sweep": ("validation.gt.variant",), "tune": ("validation.gt.variant",),
+          "decompose": ("validation.gt.variant",), "bench": ("realtime_model._dr",), "sh": ("realtime_model._dr",)}
+
+
+def _import_native(command: str) -> None:
+    """Import drjit and Mitsuba (through the modules that check libLLVM first) with SIGINT and SIGTERM held
+    back: an exception raised inside a native module's initialisation leaves it half made, and the next
+    import of it aborts the process (nanobind's duplicate-key error). A signal that came meanwhile is
+    delivered once the import is done, where it interrupts as any other."""
+    import importlib
+    names = NATIVE.get(command, ())
+    if not names or threading.current_thread() is not threading.main_thread():
+        return
+    held = {signal.SIGINT, signal.SIGTERM}
+    signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        for name in names:
+            importlib.import_module(name)
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
 
 
 def _interrupt_in(exc: BaseException):
@@ -147,11 +171,11 @@ def _main(argv) -> int:
     previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)} if main_thread else {}
     _SIGNALS.clear()
     try:
+        _import_native(args.command)
         return args.func(args)
     except KeyboardInterrupt as exc:
         return _interrupted(exc)
     except BrokenPipeError:  # stdout closed by its reader (``decorval sh ... | head``): stop quietly, as Unix tools do
-        import os
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
     except (InputError, BackendError) as exc:

@@ -18,6 +18,10 @@ def register() -> None:
 
 
 def load(scene: dict):
-    """``mi.load_dict`` of a scene or plugin dict, with decorval's plugins registered first."""
+    """``mi.load_dict`` of a scene or plugin dict, with decorval's plugins registered first.
+
+    Loaded on the calling thread (``parallel=False``): Mitsuba's parallel loading instantiated the
+    ``envmap`` emitter from decorval's Bitmap with a ``std::bad_alloc`` in about one fresh process in 25;
+    the scenes are a handful of plugins, so nothing is lost."""
     register()
-    return mi.load_dict(scene)
+    return mi.load_dict(scene, parallel=False)
