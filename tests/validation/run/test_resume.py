@@ -13,17 +13,8 @@ import pytest
 from validation.io.files import non_finite_paths
 
 ROOT = Path(__file__).resolve().parents[3]
-#: Keys whose values are measured times or dates: they differ between runs by nature.
-TIMING_KEYS = {"seconds", "started", "finished", "precompute_seconds", "precompute_ms", "shade_ms_per_mpx",
-               "frame_ms", "gt_seconds", "rt_seconds", "resumed", "cached", "gt_cached"}
-
-
-def _values(obj):
-    if isinstance(obj, dict):
-        return {k: _values(v) for k, v in obj.items() if k not in TIMING_KEYS}
-    if isinstance(obj, list):
-        return [_values(v) for v in obj]
-    return obj
+sys.path.insert(0, str(ROOT / "tests" / "adversarial"))
+from faults import values as _values  # noqa: E402  (every value but measured times and dates)
 
 
 def _cmd(suite, out, *extra):
