@@ -20,6 +20,7 @@ nodes (roughly ``roughness >= 0.2`` at ``k = 4`` on a 1024 x 512 map).
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -98,9 +99,22 @@ def specular_albedo_quadrature(NoV: float, roughness: float, F0=1.0, g_term: str
     where :math:`D\cos\theta_h\,d\omega_h = du\,d\phi/2\pi` with
     :math:`\cos^2\theta_h = (1-u)/(1+(\alpha^2-1)u)`, so the integrand is
     :math:`G\,F\,(v\cdot h)/((n\cdot h)(n\cdot v))` on a regular grid; it resolves
-    even very narrow lobes. ``F0`` may be a scalar or RGB (then the result is RGB).
-    ``g_term``: ``"separable"`` (the model's) or ``"masking_only"`` (G1(v)).
+    even very narrow lobes. ``F0`` may be a scalar or RGB (then the result is RGB,
+    :math:`F_0 A + B` with Karis' scale and bias). ``g_term``: ``"separable"`` (the model's)
+    or ``"masking_only"`` (G1(v)).
+
+    Memoised: a suite asks for few distinct (n.v, roughness) pairs many times (the quick suite, 25 in 300
+    calls), and the answer depends on nothing else (:func:`_albedo_scale_bias`, :func:`_albedo_scalar`).
     """
+    F0 = np.asarray(F0, float)
+    if F0.ndim == 0:
+        return _albedo_scalar(float(NoV), float(roughness), float(F0), g_term, int(n_u), int(n_phi))
+    A, B = _albedo_scale_bias(float(NoV), float(roughness), g_term, int(n_u), int(n_phi))
+    return F0 * A + B
+
+
+def _lobe(NoV: float, roughness: float, g_term: str, n_u: int, n_phi: int):
+    """The quadrature grid of :func:`specular_albedo_quadrature`: ``(G v.h/(n.h n.v), (1 - v.h)^5)``."""
     a = max(roughness ** 2, 1e-4)
     a2 = a * a
     u = (np.arange(n_u) + 0.5) / n_u
@@ -120,11 +134,20 @@ def specular_albedo_quadrature(NoV: float, roughness: float, F0=1.0, g_term: str
     G = G1(NoL) * G1(NoV) if g_term == "separable" else G1(NoV) + 0 * NoL
     g_vis = np.where((NoL > 0) & (VoH > 0), G * VoH / (ct * NoV), 0.0)
     Fc = np.clip(1 - VoH, 0, 1) ** 5
-    F0 = np.asarray(F0, float)
-    if F0.ndim == 0:
-        return float(np.mean(g_vis * (F0 + (1 - F0) * Fc)))
-    A, B = np.mean(g_vis * (1 - Fc)), np.mean(g_vis * Fc)
-    return F0 * A + B
+    return g_vis, Fc
+
+
+@lru_cache(maxsize=4096)
+def _albedo_scale_bias(NoV: float, roughness: float, g_term: str, n_u: int, n_phi: int) -> tuple:
+    """Karis' (A, B): the albedo is :math:`F_0 A + B`."""
+    g_vis, Fc = _lobe(NoV, roughness, g_term, n_u, n_phi)
+    return float(np.mean(g_vis * (1 - Fc))), float(np.mean(g_vis * Fc))
+
+
+@lru_cache(maxsize=4096)
+def _albedo_scalar(NoV: float, roughness: float, F0: float, g_term: str, n_u: int, n_phi: int) -> float:
+    g_vis, Fc = _lobe(NoV, roughness, g_term, n_u, n_phi)
+    return float(np.mean(g_vis * (F0 + (1 - F0) * Fc)))
 
 
 def _grid(env: _envmap.Equirect, supersample: int, upper_only: bool):

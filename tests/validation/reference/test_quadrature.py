@@ -27,3 +27,20 @@ def test_reference_furnace_lambert_like():
     # metallic 0, c = 1: diffuse part must be exactly L; the specular adds the F0 = 0.04 albedo
     out = reference_radiance(env, (1, 1, 1), 1.0, 0.0, [0, 0, 1], supersample=2)
     assert np.all(out > L_CONST) and np.all(out < 1.1 * L_CONST)
+
+
+def test_specular_albedo_is_memoised_by_view_and_roughness_only():
+    """F0 enters as F0 A + B, so one (n.v, roughness) quadrature serves every RGB F0; the memoised value is
+    the quadrature's own."""
+    import numpy as np
+    from validation.reference import quadrature as Q
+    Q._albedo_scale_bias.cache_clear()
+    a = Q.specular_albedo_quadrature(0.37, 0.41, np.array([0.9, 0.6, 0.3]), n_u=256, n_phi=64)
+    b = Q.specular_albedo_quadrature(0.37, 0.41, np.array([0.04, 0.04, 0.04]), n_u=256, n_phi=64)
+    info = Q._albedo_scale_bias.cache_info()
+    assert (info.misses, info.hits) == (1, 1)
+    g_vis, Fc = Q._lobe(0.37, 0.41, "separable", 256, 64)
+    A, B = np.mean(g_vis * (1 - Fc)), np.mean(g_vis * Fc)
+    assert np.array_equal(a, np.array([0.9, 0.6, 0.3]) * A + B) and np.array_equal(b, np.full(3, 0.04) * A + B)
+    assert Q.specular_albedo_quadrature(0.37, 0.41, 0.04, n_u=256, n_phi=64) == float(
+        np.mean(g_vis * (0.04 + 0.96 * Fc)))
