@@ -10,7 +10,6 @@ message that says why the new numbers are right.
 from __future__ import annotations
 
 import gzip
-import os
 import re
 import shutil
 import sys
@@ -44,12 +43,11 @@ def accept(run_dir, root="reports/baselines") -> Path:
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", suite):
         raise InputError(f"{src}: suite name {suite!r} cannot name a baseline folder (allowed: letters, digits, "
                          f"'_', '.', '-', not first)")
-    inside = os.path.realpath(run_dir)
+    from ..io.files import inside
     for im in data.get("images", []):
         for k in IMAGE_FILES:
             rel = im["files"].get(k, "")
-            f = os.path.realpath(run_dir / rel) if isinstance(rel, str) and "\0" not in rel else inside
-            if not Path(f).is_relative_to(inside) or f == inside:
+            if inside(run_dir, rel) is None:
                 raise InputError(f"{src}: image file {shown(rel)} is not a file inside the run's directory")
     missing = [str(run_dir / im["files"][k]) for im in data.get("images", []) for k in IMAGE_FILES
                if not (run_dir / im["files"][k]).is_file()]

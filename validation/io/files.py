@@ -35,13 +35,7 @@ def input_file(path, what: str) -> Path:
 
     ``what`` names the file's role ("suite file", "env map"). A named pipe or a device is refused before
     it is opened, so that nothing blocks on it or reads it forever."""
-    p = Path(path)
-    try:
-        st = os.stat(p)
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such {what}" + (" (a link to nothing)" if p.is_symlink() else "")) from None
-    except (OSError, ValueError) as exc:  # ELOOP, ENAMETOOLONG, EACCES, ENOTDIR, an embedded NUL
-        raise InputError(f"{shown(str(path), 200)}: cannot open the {what} ({_reason(exc)})") from None
+    p, st = _stat(path, what)
     if stat.S_ISDIR(st.st_mode):
         raise InputError(f"{path}: a folder; the {what} must be a regular file")
     if not stat.S_ISREG(st.st_mode):
@@ -50,15 +44,20 @@ def input_file(path, what: str) -> Path:
     return p
 
 
-def input_folder(path, what: str) -> Path:
-    """``path`` if it is a folder (links followed), else a one-line :class:`InputError`."""
+def _stat(path, what: str):
+    """``(Path, os.stat of it)``, links followed; a path that cannot be looked at is one line of InputError."""
     p = Path(path)
     try:
-        st = os.stat(p)
+        return p, os.stat(p)
     except FileNotFoundError:
-        raise InputError(f"{path}: no such {what}") from None
-    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: no such {what}" + (" (a link to nothing)" if p.is_symlink() else "")) from None
+    except (OSError, ValueError) as exc:  # ELOOP, ENAMETOOLONG, EACCES, ENOTDIR, an embedded NUL
         raise InputError(f"{shown(str(path), 200)}: cannot open the {what} ({_reason(exc)})") from None
+
+
+def input_folder(path, what: str) -> Path:
+    """``path`` if it is a folder (links followed), else a one-line :class:`InputError`."""
+    p, st = _stat(path, what)
     if not stat.S_ISDIR(st.st_mode):
         raise InputError(f"{path}: not a folder; the {what} must be one")
     return p
@@ -87,6 +86,17 @@ def read_input(path, what: str, limit: int) -> bytes:
     if len(data) > limit:
         raise InputError(f"{path}: more than {limit} bytes; a {what} is at most {limit} bytes")
     return data
+
+
+def inside(root, rel) -> Path | None:
+    """The file ``rel`` (a path a results file records) under the folder ``root``, links resolved, or None when
+    it is no such path: not a string, a NUL in it, absolute or ``..`` leading out, or ``root`` itself.
+    (``os.path.realpath``: a link loop is a path like any other here, not an exception.)"""
+    if not isinstance(rel, str) or "\0" in rel:
+        return None
+    base = os.path.realpath(root)
+    p = os.path.realpath(os.path.join(base, rel))
+    return Path(p) if p != base and os.path.commonpath([base, p]) == base else None
 
 
 def output_folder(path, what: str) -> Path:

@@ -9,7 +9,6 @@ unchanged cases.
 from __future__ import annotations
 
 import json
-import os
 from collections import defaultdict
 from pathlib import Path
 
@@ -34,6 +33,7 @@ def image_loader(results_dir):
     not finite is bad input (:class:`~validation.io.errors.InputError`)."""
     from ..io.errors import InputError, shown
     from ..io.exr import read_exr_rgb
+    from ..io.files import inside
     root = Path(results_dir)
 
     def load(image: dict):
@@ -42,11 +42,9 @@ def image_loader(results_dir):
         for k in ("gt", "rt", "gt_stderr"):
             if k not in files:
                 return f"no {k} file in the record"
-            if not isinstance(files[k], str) or "\0" in files[k]:
-                raise InputError(f"{root}: image file {shown(files[k])}: not a file name")
-            p = Path(os.path.realpath(root / files[k]))  # (realpath: a link loop is no exception)
-            if not p.is_relative_to(os.path.realpath(root)):
-                raise InputError(f"{root / files[k]}: an image file outside the run's directory {root}")
+            p = inside(root, files[k])
+            if p is None:
+                raise InputError(f"{root}: image file {shown(files[k])}: not a file inside the run's directory")
             try:
                 out[k] = read_exr_rgb(p)
             except InputError as exc:

@@ -2,8 +2,6 @@
 and error pictures side by side (the PNGs the run wrote beside the results)."""
 from __future__ import annotations
 
-import os
-
 from .page import cell_color, esc, img, png_b64, signed_pct
 
 INTRO = ("<p>The decor covers the table's display; the eye is tracked and the camera is Kooima's off-axis "
@@ -62,10 +60,9 @@ MAX_PNG_BYTES = 64 * 2 ** 20
 def _png(results_dir, rel) -> bytes:
     """The bytes of a PNG a record names, relative to the results directory: a path that leaves it, a file
     that is not a regular one or not a PNG is a ValueError (the report says the picture is missing)."""
-    from ..io.files import read_input
-    root = os.path.realpath(results_dir)
-    p = os.path.realpath(os.path.join(root, str(rel)))
-    if os.path.commonpath([root, p]) != root or p == root:
+    from ..io.files import inside, read_input
+    p = inside(results_dir, rel)
+    if p is None:
         raise ValueError(f"{rel}: outside the results directory")
     data = read_input(p, "picture", MAX_PNG_BYTES)
     if not data.startswith(b"\x89PNG\r\n\x1a\n"):
