@@ -39,14 +39,9 @@ import numpy as np
 from realtime_model import envmap as _envmap
 from realtime_model import importance_sampling as _is
 from realtime_model import microfacet as _mf
-from realtime_model._dr import Array3f, Float, UInt32, dr
-from drjit.llvm.ad import PCG32
+from realtime_model._dr import PCG32, Array3f, Array3f64, Float, UInt32, UInt64, dr
 
 from realtime_model.tone_mapping import REC709_Y
-
-#: Sample pairs per batch (one kernel launch).
-BATCH = 1 << 20
-
 
 @dataclass
 class EnvSampler:
@@ -116,57 +111,88 @@ def _splitmix64(*words: int) -> int:
 def stream_base(seed: int) -> int:
     """First PCG32 stream (increment) of an estimate with ``seed``: pair ``k`` draws from stream base + k.
 
-    drjit's ``PCG32(size, initstate, initseq)`` gives lane ``i`` the stream ``initseq + i``. Each seed owns
-    the :data:`MAX_PAIRS` streams from ``seed * 2**32``, so no two pairs of any estimates share a stream
-    (batches seeded with consecutive ``initseq`` would repeat each other's lanes, shifted by one, and
-    the standard error would be too small by the square root of the number of batches).
+    Pair ``k`` is seeded with ``PCG32.seed(initstate + k, base + k)`` (:func:`_pair_value`). Each seed
+    owns the :data:`MAX_PAIRS` streams from ``seed * 2**32``, so no two pairs of any estimates share a
+    stream (estimates seeded with consecutive bases would repeat each other's pairs, shifted by one, and
+    the standard error would be too small by the square root of the pairs they share).
     """
     return (int(seed) % (1 << 31)) << 32
 
 
 #: Most sample pairs of one estimate (each in its own PCG32 stream, :func:`stream_base`).
 MAX_PAIRS = 1 << 32
+#: Lanes of one estimate's kernel: lane ``i`` draws the pairs ``i, i + LANES, i + 2 LANES, ...`` and sums
+#: them (and their squares) in float64 registers, so only ``LANES`` partial sums leave the kernel.
+LANES = 1 << 16
+
+
+def _inputs(wo, base_color, roughness: float, metallic: float, seed: int) -> tuple:
+    """An estimate's per-case values as opaque kernel inputs (``dr.opaque``): not baked into the kernel as
+    literals, so that one compiled kernel serves every view, material and seed on a map of a given size."""
+    v = np.asarray(wo, float) / np.linalg.norm(wo)
+    vec = lambda x: Array3f(*[dr.opaque(Float, float(t)) for t in x])  # noqa: E731
+    return (vec(v), vec(base_color), dr.opaque(Float, float(roughness)), dr.opaque(Float, float(metallic)),
+            dr.opaque(UInt64, _splitmix64(seed)), dr.opaque(UInt64, stream_base(seed)))
+
+
+def _pair_value(sampler: EnvSampler, k, inputs: tuple):
+    """The estimate :math:`X` (RGB, module docstring) of pair(s) ``k`` (UInt64), each from its own stream."""
+    v, c, roughness, metallic, state, base = inputs
+    rng = PCG32(dr.width(k))
+    rng.seed(state + k, base + k)
+    alpha = _mf.roughness_to_alpha(roughness)
+    # environment sample
+    l_e, _ = sampler.sample(rng.next_float32(), rng.next_float32(), rng.next_float32())
+    # BRDF sample (visible normals)
+    h = _is.sample_vndf(v, rng.next_float32(), rng.next_float32(), alpha)
+    l_b = _is.reflect(v, h)
+    total = dr.zeros(Array3f, dr.width(k))
+    for l in (l_e, l_b):
+        hh = dr.normalize(l + v)
+        p_b = dr.select(dr.dot(v, hh) > 0, _is.pdf_vndf_l(v, hh, alpha), 0.0)
+        f = _mf.specular(l, v, c, roughness, metallic)
+        L = _envmap.radiance(sampler.env, l)
+        w = dr.maximum(l.z, 0.0) / dr.maximum(sampler.pdf(l) + p_b, 1e-30)
+        total = total + dr.select(l.z > 0, L * f * w, 0.0)
+    return total
+
+
+def _check_pairs(pairs: int) -> None:
+    if not 1 < pairs <= MAX_PAIRS:
+        raise ValueError(f"pairs={pairs}: allowed are 2 to {MAX_PAIRS}")
+
+
+def pair_values(sampler: EnvSampler, wo, base_color, roughness: float, metallic: float, pairs: int,
+                seed: int = 0) -> np.ndarray:
+    """The reference of :func:`specular_mc`'s sums: every pair's :math:`X` (``(pairs, 3)`` float64), one lane
+    per pair and no loop, for numpy to sum. Only for small ``pairs``: it holds them all in memory."""
+    _check_pairs(pairs)
+    x = _pair_value(sampler, dr.arange(UInt64, pairs), _inputs(wo, base_color, roughness, metallic, seed))
+    return np.stack([np.asarray(x[ch], np.float64) for ch in range(3)], -1)
 
 
 def specular_mc(sampler: EnvSampler, wo, base_color, roughness: float, metallic: float,
                 pairs: int = 1 << 22, seed: int = 0):
     """(mean RGB, standard error RGB) of the specular integral by MIS Monte Carlo (module docstring).
 
-    Every pair is independent: pair ``k`` has its own PCG32 stream (:func:`stream_base`)."""
-    if not 1 < pairs <= MAX_PAIRS:
-        raise ValueError(f"pairs={pairs}: allowed are 2 to {MAX_PAIRS}")
-    alpha = max(roughness * roughness, _mf.ALPHA_MIN)
-    v_np = np.asarray(wo, float) / np.linalg.norm(wo)
-    c = Array3f(*[float(x) for x in base_color])
-    s1 = np.zeros(3)
-    s2 = np.zeros(3)
-    done = 0
-    batch = 0
-    while done < pairs:
-        k = min(BATCH, pairs - done)
-        rng = PCG32(size=k, initstate=_splitmix64(seed, batch), initseq=stream_base(seed) + done)
-        v = Array3f(*[dr.full(Float, float(x), k) for x in v_np])
-        total = dr.zeros(Array3f, k)
-        # environment sample
-        l_e, p_e = sampler.sample(rng.next_float32(), rng.next_float32(), rng.next_float32())
-        # BRDF sample (visible normals)
-        h = _is.sample_vndf(v, rng.next_float32(), rng.next_float32(), alpha)
-        l_b = _is.reflect(v, h)
-        for l, p_own in ((l_e, None), (l_b, None)):
-            hh = dr.normalize(l + v)
-            p_b = dr.select(dr.dot(v, hh) > 0, _is.pdf_vndf_l(v, hh, alpha), 0.0)
-            p_env = sampler.pdf(l)
-            f = _mf.specular(l, v, c, roughness, metallic)
-            L = _envmap.radiance(sampler.env, l)
-            w = dr.maximum(l.z, 0.0) / dr.maximum(p_env + p_b, 1e-30)
-            total = total + dr.select(l.z > 0, L * f * w, 0.0)
-        dr.eval(total)
-        for ch in range(3):  # one contiguous channel at a time: a strided (k, 3) reduction is several times slower
-            t = np.asarray(total[ch], np.float64)
-            s1[ch] += t.sum()
-            s2[ch] += t @ t
-        done += k
-        batch += 1
-    mean = s1 / done
-    var = np.maximum(s2 / done - mean * mean, 0.0)
-    return mean, np.sqrt(var / (done - 1))
+    Every pair is independent: pair ``k`` has its own PCG32 stream (:func:`stream_base`). One kernel
+    makes the whole estimate: :data:`LANES` lanes loop over the pairs and keep float64 sums of
+    :math:`X` and :math:`X^2`; the view, material and seed are opaque inputs, so it is compiled once per
+    map size (:func:`_inputs`)."""
+    _check_pairs(pairs)
+    inputs = _inputs(wo, base_color, roughness, metallic, seed)
+    lanes = min(LANES, pairs)
+    n = dr.opaque(UInt64, pairs)
+    zero = dr.zeros(Array3f64, lanes)
+
+    def body(k, s1, s2):
+        x = Array3f64(_pair_value(sampler, k, inputs))
+        return k + lanes, s1 + x, s2 + x * x
+
+    _, s1, s2 = dr.while_loop((dr.arange(UInt64, lanes), zero, zero), lambda k, s1, s2: k < n, body)
+    dr.eval(s1, s2)
+    s1 = np.array([np.asarray(s1[ch], np.float64).sum() for ch in range(3)])
+    s2 = np.array([np.asarray(s2[ch], np.float64).sum() for ch in range(3)])
+    mean = s1 / pairs
+    var = np.maximum(s2 / pairs - mean * mean, 0.0)
+    return mean, np.sqrt(var / (pairs - 1))

@@ -51,12 +51,13 @@ def test_mc_agrees_with_float64_quadrature(equirect, courtyard_sampler, c, r, m,
 
 
 def test_estimates_spread_as_their_standard_error_says(monkeypatch, courtyard_sampler):
-    """Independent seeds, each estimate made of many batches: the spread of the estimates is their stated SE.
+    """Independent seeds, each estimate made of many lanes' partial sums: the spread of the estimates is
+    their stated SE.
 
-    This fails when batches or seeds share random streams (the variance across seeds is then about the
-    number of batches times too large for the stated SE)."""
+    This fails when lanes or seeds share random streams (the variance across seeds is then about the
+    number of pairs per lane times too large for the stated SE)."""
     import validation.reference.monte_carlo as mc
-    monkeypatch.setattr(mc, "BATCH", 1 << 10)
+    monkeypatch.setattr(mc, "LANES", 1 << 10)
     wo = view_direction(60.0, 200.0)
     runs = [specular_mc(courtyard_sampler, wo, (0.56, 0.57, 0.58), 0.35, 1.0, pairs=1 << 14, seed=s)
             for s in range(12)]
@@ -64,3 +65,35 @@ def test_estimates_spread_as_their_standard_error_says(monkeypatch, courtyard_sa
     se2 = np.mean([se[1] ** 2 for _, se in runs])
     ratio = means.var(ddof=1) / se2  # ~ chi2(11)/11: 0.25 and 3.5 are beyond its 1% and 0.005% tails
     assert 0.25 < ratio < 3.5, ratio  # 16 batches sharing their streams give about 16
+
+
+@pytest.mark.parametrize("pairs,lanes", [(100_003, 1 << 16), (5_000, 1 << 10), (2, 1 << 16)])
+def test_in_kernel_float64_sums_equal_numpy_sums_of_every_pair(monkeypatch, courtyard_sampler, pairs, lanes):
+    """The looped kernel's float64 partial sums give the mean and SE of summing every pair's X in numpy
+    (:func:`pair_values`: the same streams, one lane per pair, no loop), whatever the lanes per pair."""
+    import validation.reference.monte_carlo as mc
+    monkeypatch.setattr(mc, "LANES", lanes)
+    wo = view_direction(60.0, 10.0)
+    x = mc.pair_values(courtyard_sampler, wo, (0.5, 0.4, 0.3), 0.3, 0.5, pairs, seed=9)
+    mean, se = specular_mc(courtyard_sampler, wo, (0.5, 0.4, 0.3), 0.3, 0.5, pairs, seed=9)
+    assert x.shape == (pairs, 3)
+    np.testing.assert_allclose(mean, x.mean(0), rtol=1e-12)
+    np.testing.assert_allclose(se, x.std(0, ddof=1) / math.sqrt(pairs), rtol=1e-6)
+
+
+def test_one_kernel_serves_every_view_material_and_seed(courtyard_sampler):
+    """The estimate's per-case values are opaque inputs: new views, materials and seeds trace the kernel
+    the first estimate traced (same hash), so there is nothing to compile."""
+    import drjit as dr
+
+    def hashes(calls):
+        dr.kernel_history_clear()
+        with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+            for th, phi, c, r, m, seed in calls:
+                specular_mc(courtyard_sampler, view_direction(th, phi), c, r, m, 1 << 12, seed=seed)
+            return {h["hash"] for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT}
+
+    first = hashes([(10.0, 0.0, (0.1, 0.2, 0.3), 0.2, 0.0, 1)])
+    later = hashes([(20.0, 3.0, (0.6, 0.5, 0.4), 0.5, 1.0, 5), (85.0, 7.0, (0.9, 0.1, 0.4), 0.05, 0.3, 6),
+                    (45.0, 200.0, (0.2, 0.2, 0.2), 0.9, 0.0, 7)])
+    assert first and later <= first, (first, later)
