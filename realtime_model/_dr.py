@@ -32,10 +32,24 @@ if BACKEND == "cuda" and not dr.has_backend(dr.JitBackend.CUDA):
                        "(the CPU, llvm, is the default)")
 
 _types = importlib.import_module(f"drjit.{BACKEND}.ad")
-Array2f, Array3f, ArrayXf, Bool = _types.Array2f, _types.Array3f, _types.ArrayXf, _types.Bool
+Array2f, Array3f, Array4f, ArrayXf, Bool = _types.Array2f, _types.Array3f, _types.Array4f, _types.ArrayXf, _types.Bool
 Float, Float64, TensorXf, UInt32 = _types.Float, _types.Float64, _types.TensorXf, _types.UInt32
+Array3f64, UInt64, PCG32 = _types.Array3f64, _types.UInt64, _types.PCG32
 
 
 def backend_available(name: str) -> bool:
     """Whether drjit can run kernels on backend ``name`` (``llvm`` or ``cuda``) in this process."""
     return bool(dr.has_backend(dr.JitBackend.CUDA if name == "cuda" else dr.JitBackend.LLVM))
+
+
+def opaque(value):
+    """A per-call constant as an opaque kernel input: a number as a ``Float``, three numbers as an ``Array3f``.
+
+    drjit bakes a Python number into the kernel it traces as a literal, so every new value (a view, a
+    roughness, an SH coefficient) traces a new kernel and compiles it. An opaque value is a kernel
+    parameter instead: one compiled kernel serves every value. Arrays pass through unchanged."""
+    if dr.is_array_v(value):
+        return value
+    if isinstance(value, (int, float)) or getattr(value, "ndim", None) == 0:
+        return dr.opaque(Float, float(value))
+    return Array3f(*[dr.opaque(Float, float(x)) for x in value])

@@ -24,7 +24,8 @@ texels' solid angles and :math:`\sum_t \Omega_t L_t` is the same on every level.
 The whole chain is built in drjit without a round trip through numpy: one
 kernel per level, both hemispheres together (level 0: one lane per texel with
 its sub-sample lookups unrolled; coarser levels: gathers of the 2x2 children),
-each writing its level straight into the packed layout.
+each writing its level straight into the packed layout (RGBA quadruples, so that a
+bilinear tap is one 16-byte gather).
 
 References
 ----------
@@ -53,9 +54,9 @@ class DualParaboloid:
 
     Attributes
     ----------
-    channels
-        Three flat Float arrays (R, G, B): hemisphere-major (upper, lower), then
-        level, then row-major texels.
+    rgba
+        One flat Float array of RGBA quadruples (A = 0, :func:`realtime_model.envmap.pack_rgba`'s
+        layout): hemisphere-major (upper, lower), then level, then row-major texels.
     resolution
         Side of level 0.
     levels
@@ -66,16 +67,22 @@ class DualParaboloid:
         Texels per hemisphere (all levels).
     """
 
-    channels: tuple
+    rgba: object
     resolution: int
     levels: int
     offsets: object
     hemi_size: int
 
     @property
+    def channels(self) -> tuple:
+        """The three channels (R, G, B) as flat float32 numpy arrays in the packed order, for inspection."""
+        flat = np.asarray(self.rgba).reshape(-1, 4)
+        return tuple(np.ascontiguousarray(flat[:, c]) for c in range(3))
+
+    @property
     def level_arrays(self) -> tuple:
         """numpy ``(2, R_k, R_k, 3)`` float32 per level (upper, lower), for inspection and tests."""
-        flat = np.stack([np.asarray(c) for c in self.channels], -1)
+        flat = np.asarray(self.rgba).reshape(-1, 4)[:, :3]
         off = np.asarray(self.offsets)
         out = []
         for k in range(self.levels):
@@ -146,7 +153,7 @@ def build_level0(env: _envmap.Equirect, resolution: int = DP_RESOLUTION, supersa
     r"""Level 0 of both paraboloids: ``(level, chans)``, evaluated.
 
     ``level``: three Float arrays of ``2 R^2`` (upper, then lower hemisphere, row-major);
-    ``chans``: the packed arrays of a ``levels``-level chain (:class:`DualParaboloid`) with level 0
+    ``chans``: the packed RGBA array of a ``levels``-level chain (:class:`DualParaboloid`) with level 0
     already stored, for :func:`build_mips`. One kernel: a lane per texel with its
     ``supersample**2`` lookups unrolled,
 
@@ -182,10 +189,10 @@ def build_level0(env: _envmap.Equirect, resolution: int = DP_RESOLUTION, supersa
     level = [num[c] / den for c in range(3)]
     levels = int(np.log2(R)) + 1 if levels is None else int(levels)
     hemi = sum((R >> k) ** 2 for k in range(levels))
-    chans = [dr.empty(Float, 2 * hemi) for _ in range(3)]  # every texel is written by the chain's kernels
-    dst = _pack_index(R, levels, 0)
+    chans = dr.zeros(Float, 4 * 2 * hemi)  # every texel's RGB is written by the chain's kernels, A stays 0
+    dst = _pack_index(R, levels, 0) * 4
     for c in range(3):
-        dr.scatter(chans[c], level[c], dst)
+        dr.scatter(chans, level[c], dst + c)
     dr.eval(level, chans)
     return level, chans
 
@@ -202,9 +209,9 @@ def build_mips(level0, chans, resolution: int, levels: int | None = None,
     sizes = [(R >> lvl) ** 2 for lvl in range(levels)]
     offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.uint32)
     hemi = int(sum(sizes))
-    if len(chans[0]) != 2 * hemi:
-        raise ValueError(f"packed arrays of {len(chans[0])} texels do not hold {levels} levels of {R}^2 x 2")
-    chans = list(chans)
+    if dr.width(chans) != 4 * 2 * hemi:
+        raise ValueError(f"a packed array of {dr.width(chans) // 4} texels does not hold {levels} levels of "
+                         f"{R}^2 x 2")
     level = list(level0)
     for lvl in range(1, levels):
         # parent = sum over its 4 children of (normalised weight x child), both hemispheres
@@ -217,11 +224,11 @@ def build_mips(level0, chans, resolution: int, levels: int | None = None,
             wk = dr.gather(Float, weight, q + k * n)
             num = [dr.fma(dr.gather(Float, level[c], ci), wk, num[c]) for c in range(3)]
         level = num
-        dst = _pack_index(R, levels, lvl)
+        dst = _pack_index(R, levels, lvl) * 4
         for c in range(3):  # into the packed layout, in the kernel that computes the level
-            dr.scatter(chans[c], level[c], dst)
+            dr.scatter(chans, level[c], dst + c)
         dr.eval(level, chans)
-    return DualParaboloid(tuple(chans), R, levels, UInt32(offsets), hemi)
+    return DualParaboloid(chans, R, levels, UInt32(offsets), hemi)
 
 
 _MIP_TABLES: dict = {}
@@ -297,7 +304,7 @@ def _bilinear(dp: DualParaboloid, s, t, upper, level):
     base = dr.gather(UInt32, dp.offsets, level) + dr.select(upper, 0, dp.hemi_size)
     i00, i01 = base + y0 * res_i + x0, base + y0 * res_i + x1
     i10, i11 = base + y1 * res_i + x0, base + y1 * res_i + x1
-    return _envmap.bilinear_gather(dp.channels, i00, i01, i10, i11, fx, fy)
+    return _envmap.bilinear_gather(dp.rgba, i00, i01, i10, i11, fx, fy)
 
 
 def lookup(dp: DualParaboloid, d, lod=0.0) -> Array3f:

@@ -25,11 +25,11 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._dr import Array3f, Float, UInt32, dr
+from ._dr import Array3f, Array4f, Float, UInt32, dr
 
 
 @dataclass(frozen=True)
@@ -40,6 +40,9 @@ class Equirect:
     ----------
     channels
         Three flat float32 arrays (R, G, B), row-major, ``height*width`` each.
+    rgba
+        The same texels RGBA-packed for lookups (:func:`pack_rgba`), made with the map (not lazily: a
+        first lookup may be inside a symbolic loop, where nothing can be evaluated).
     width, height
         Size in texels.
     rotation_deg
@@ -50,6 +53,10 @@ class Equirect:
     width: int
     height: int
     rotation_deg: float = 0.0
+    rgba: object = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "rgba", pack_rgba(self.channels))
 
     @staticmethod
     def from_array(rgb: np.ndarray, rotation_deg: float = 0.0) -> "Equirect":
@@ -59,6 +66,21 @@ class Equirect:
             raise ValueError(f"environment map must be (H>=2, W>=2, 3), got {rgb.shape}")
         chans = tuple(Float(np.ascontiguousarray(rgb[:, :, c]).ravel()) for c in range(3))
         return Equirect(chans, int(rgb.shape[1]), int(rgb.shape[0]), float(rotation_deg))
+
+
+def pack_rgba(channels):
+    """Three flat channels as one flat Float of RGBA quadruples (A = 0), evaluated.
+
+    A bilinear tap then reads one aligned 16-byte packet (``dr.gather(Array4f, ...)``) instead of three
+    scattered floats: the forward pass at 32 samples runs in about half the time on the CPU, with the
+    same values to the bit (``tests/realtime_model/test_envmap.py``)."""
+    n = dr.width(channels[0])
+    out = dr.zeros(Float, 4 * n)
+    idx = dr.arange(UInt32, n) * 4
+    for c in range(3):
+        dr.scatter(out, Float(channels[c]), idx + c)
+    dr.eval(out)
+    return out
 
 
 def world_to_map(d, rotation_deg: float):
@@ -107,12 +129,22 @@ def radiance(env: Equirect, d, unit: bool = False) -> Array3f:
     x1 = dr.select(x0 + 1 >= W, x0 + 1 - W, x0 + 1)
     y0 = UInt32(dr.maximum(y0f, 0.0))
     i00, i01 = y0 * W + x0, y0 * W + x1
-    return bilinear_gather(env.channels, i00, i01, i00 + W, i01 + W, fx, fy)
+    return bilinear_gather(env.rgba, i00, i01, i00 + W, i01 + W, fx, fy)
 
 
-def bilinear_gather(channels, i00, i01, i10, i11, fx, fy) -> Array3f:
-    """Bilinear blend of the texels ``i00, i01`` (row y0, columns x0, x1) and ``i10, i11`` (row y1) of three
-    flat channels, with weights ``fx`` along x and ``fy`` along y (the one texel filter of the model's maps)."""
+def bilinear_gather(rgba, i00, i01, i10, i11, fx, fy) -> Array3f:
+    """Bilinear blend of the texels ``i00, i01`` (row y0, columns x0, x1) and ``i10, i11`` (row y1) of an
+    RGBA-packed map (:func:`pack_rgba`), with weights ``fx`` along x and ``fy`` along y (the one texel
+    filter of the model's maps); :func:`bilinear_gather_channels` is the same on three flat channels."""
+    def tap(i):
+        return dr.gather(Array4f, rgba, i)
+    q = dr.lerp(dr.lerp(tap(i00), tap(i01), fx), dr.lerp(tap(i10), tap(i11), fx), fy)
+    return Array3f(q.x, q.y, q.z)
+
+
+def bilinear_gather_channels(channels, i00, i01, i10, i11, fx, fy) -> Array3f:
+    """:func:`bilinear_gather` on three flat channels, one scalar gather per channel and tap: the reference
+    the packed lookup is tested against."""
     out = []
     for ch in channels:
         a = dr.lerp(dr.gather(Float, ch, i00), dr.gather(Float, ch, i01), fx)

@@ -122,3 +122,20 @@ def test_box_downsample_agrees_with_the_lookup_reference_on_a_smooth_map():
     env = envmap.Equirect.from_array(np.repeat(f[:, :, None], 3, axis=2))
     a, b = envmap.downsample_box(env, 4), envmap.downsample(env, 4)
     np.testing.assert_allclose(np.asarray(a.channels[0]), np.asarray(b.channels[0]), rtol=0, atol=2e-3)
+
+
+def test_packed_rgba_taps_equal_three_channel_taps_to_the_bit():
+    """:func:`bilinear_gather` on the RGBA-packed map gives the values of one gather per channel and tap."""
+    from realtime_model._dr import UInt32
+    from realtime_model.envmap import bilinear_gather, bilinear_gather_channels, pack_rgba
+    rng = np.random.default_rng(4)
+    h, w = 13, 29
+    chans = tuple(Float(rng.lognormal(0.0, 2.0, h * w).astype(np.float32)) for _ in range(3))
+    n = 10_000
+    i = [UInt32(rng.integers(0, h * w, n).astype(np.uint32)) for _ in range(4)]
+    fx, fy = (Float(rng.random(n).astype(np.float32)) for _ in range(2))
+    packed = pack_rgba(chans)
+    assert np.array_equal(np.asarray(packed).reshape(-1, 4)[:, :3], np.stack([np.asarray(c) for c in chans], -1))
+    a, b = bilinear_gather(packed, *i, fx, fy), bilinear_gather_channels(chans, *i, fx, fy)
+    for c in range(3):
+        assert np.array_equal(np.asarray(a[c]), np.asarray(b[c]))

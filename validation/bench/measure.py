@@ -120,11 +120,11 @@ def drjit_stages(rgb: np.ndarray, settings, repeats: int) -> dict:
 
     def mips():
         state["dp"] = _dp.build_mips(*state["dp0"], dps.resolution, dps.mip_levels or None, dps.mip_filter)
-        _sync(state["dp"].channels)
+        _sync(state["dp"].rgba)
 
     def total():
         pre = _pipe.precompute(env, settings, lut=np.zeros((2, 2, 2), np.float32))
-        _sync(pre.dp.channels)
+        _sync(pre.dp.rgba)
 
     out = {"SH transform": _time(transform, repeats), "SH integrate": _time(integrate, repeats),
            "SH transform + integrate, fused": _time(fused, repeats),
@@ -242,7 +242,7 @@ def supersample_trade(rgb: np.ndarray, settings, repeats: int) -> dict:
         st = settings.with_overrides({"dp.supersample": sub})
 
         def total():
-            _sync(_pipe.precompute(env, st, lut=lut).dp.channels)
+            _sync(_pipe.precompute(env, st, lut=lut).dp.rgba)
         row = {"total": _time(total, repeats)}
         if acc_env is not None:
             lv = _dp.build(acc_env, st.dp.resolution, None, sub, st.dp.border, st.dp.mip_filter).level_arrays
