@@ -28,7 +28,7 @@ from . import importance_sampling as _is
 from . import lights as _lights
 from . import sh_irradiance as _sh
 from . import split_sum as _ss
-from ._dr import Array3f, Float, dr
+from ._dr import Array3f, Float, dr, opaque
 from .microfacet import base_color_to_F0, diffuse
 from .settings import RealtimeSettings  # noqa: F401  (re-exported: the knobs live there)
 
@@ -77,7 +77,7 @@ def precompute(env: _envmap.Equirect, settings: RealtimeSettings = RealtimeSetti
         M = _sh.irradiance_matrices(L_lm * np.array([w[l] for l, _ in _sh.sh_index(3)])[:, None])
     t1 = time.perf_counter()
     dp = _dp.build(env, dpset.resolution, dpset.mip_levels or None, dpset.supersample, dpset.border, dpset.mip_filter)
-    dr.eval(dp.channels)
+    dr.eval(dp.rgba)
     t2 = time.perf_counter()
     if lut is None:
         lut = build_lut(settings)
@@ -98,7 +98,7 @@ def shade_plane_terms(pre: Precomputed, material: Material, wo, lights=(), p=Non
 
     :func:`shade_terms` on the plane's normal +Z with the material's uniform parameters.
     """
-    return shade_terms(pre, None, wo, Array3f(*material.base_color), float(material.roughness),
+    return shade_terms(pre, None, wo, tuple(material.base_color), float(material.roughness),
                        float(material.metallic), lights, p)
 
 
@@ -116,16 +116,15 @@ def shade_terms(pre: Precomputed, n, wo, base_color, roughness, metallic, lights
     n = Array3f(0.0, 0.0, 1.0) if plane else dr.normalize(Array3f(n))
     wo = dr.normalize(Array3f(wo))
     width = dr.width(wo)
-    c = Array3f(base_color)
-    # uniform parameters stay Python floats (alpha = r^2 in double precision), per-lane ones are Floats
-    r = float(roughness) if isinstance(roughness, (int, float)) else Float(roughness)
-    m = float(metallic) if isinstance(metallic, (int, float)) else Float(metallic)
+    # uniform parameters are opaque kernel inputs (one kernel for every material), per-lane ones Floats
+    c = Array3f(opaque(base_color))
+    r, m = Float(opaque(roughness)), Float(opaque(metallic))
     NoV = dr.maximum(dr.dot(n, wo), 1e-4)
     L_d = diffuse(c, m) * irradiance(pre, n)
     R = _is.reflect(wo, n)
     sp = s.specular
     pre_L = _ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula)
-    A, B = _ss.lut_lookup(pre.lut, NoV, dr.full(Float, r, width) if isinstance(r, float) else r, s.lut.filter)
+    A, B = _ss.lut_lookup(pre.lut, NoV, r, s.lut.filter)
     L_s = pre_L * (base_color_to_F0(c, m) * A + B)
     L_l = dr.zeros(Array3f, width)
     if lights:

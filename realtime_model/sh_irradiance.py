@@ -41,7 +41,7 @@ import math
 import numpy as np
 
 from . import envmap as _envmap
-from ._dr import Array3f, ArrayXf, Float, Float64, UInt32, dr
+from ._dr import Array3f, ArrayXf, Float, Float64, UInt32, dr, opaque
 
 #: Number of SH bands of the seed pipeline (l = 0, 1, 2).
 SH_ORDER = 3
@@ -280,12 +280,15 @@ def sh_convolve(L_lm: np.ndarray, window: str = "none") -> np.ndarray:
 
 
 def eval_sh(coeffs: np.ndarray, n) -> Array3f:
-    r""":math:`\sum_{lm} c_{lm}\,y_{lm}(n)` for ``(k, 3)`` coefficients; e.g. E(n) from :func:`sh_convolve`."""
+    r""":math:`\sum_{lm} c_{lm}\,y_{lm}(n)` for ``(k, 3)`` coefficients; e.g. E(n) from :func:`sh_convolve`.
+
+    The coefficients are opaque kernel inputs (:func:`realtime_model._dr.opaque`): a new capture's SH
+    compiles nothing."""
     ys = sh_basis(n, order_of(coeffs))
     out = [0.0, 0.0, 0.0]
     for k, y in enumerate(ys):
         for c in range(3):
-            out[c] = out[c] + float(coeffs[k, c]) * y
+            out[c] = out[c] + opaque(float(coeffs[k, c])) * y
     return Array3f(*out)
 
 
@@ -317,7 +320,10 @@ def irradiance_matrices(L_lm: np.ndarray) -> np.ndarray:
 
 
 def eval_irradiance_matrix(M: np.ndarray, n) -> Array3f:
-    r"""Irradiance :math:`E(n) = \tilde n^T M \tilde n` per channel (RH01 eq. 12), in W/m^2 units of L."""
+    r"""Irradiance :math:`E(n) = \tilde n^T M \tilde n` per channel (RH01 eq. 12), in W/m^2 units of L.
+
+    All 48 entries are opaque kernel inputs (:func:`realtime_model._dr.opaque`), zeros included, so
+    that the kernel is the same for every capture."""
     nt = (n[0], n[1], n[2], 1.0)
     out = []
     for c in range(3):
@@ -325,8 +331,7 @@ def eval_irradiance_matrix(M: np.ndarray, n) -> Array3f:
         for i in range(4):
             row = 0.0
             for j in range(4):
-                if M[c, i, j] != 0.0:
-                    row = row + float(M[c, i, j]) * nt[j]
+                row = row + opaque(float(M[c, i, j])) * nt[j]
             acc = acc + nt[i] * row
-        out.append(Float(acc) if isinstance(acc, float) else acc)
+        out.append(acc)
     return Array3f(*out)

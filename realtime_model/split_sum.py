@@ -42,7 +42,7 @@ import numpy as np
 from . import dual_paraboloid as _dp
 from . import importance_sampling as _is
 from . import microfacet as _mf
-from ._dr import Array3f, Float, UInt32, dr
+from ._dr import Array3f, Float, UInt32, dr, opaque
 from .microfacet import G1, G_separable, Lambda, roughness_to_alpha
 from .settings import LUT_G_TERMS  # the G terms the LUT can be built with
 
@@ -67,12 +67,15 @@ def _sample_points(k, pt, n_samples: int, sequence: str):
 
 
 def _fan_out(centre, alpha, n_samples: int, sequence: str):
-    """One lane per (shading point, sample): the point's vector and alpha, and the sample's point set."""
+    """One lane per (shading point, sample): the point's vector and alpha, and the sample's point set.
+
+    A uniform ``alpha`` (one value) is used as it is; only a per-point one is gathered."""
     idx = dr.arange(UInt32, dr.width(centre) * n_samples)
     pt = idx // n_samples
     k = idx - pt * n_samples
     u1, u2 = _sample_points(k, pt, n_samples, sequence)
-    return dr.gather(Array3f, centre, pt), dr.gather(Float, alpha, pt), u1, u2
+    a = Float(alpha) if dr.width(alpha) == 1 else dr.gather(Float, alpha, pt)
+    return dr.gather(Array3f, centre, pt), a, u1, u2
 
 
 def _sample_sum(value, n_samples: int):
@@ -117,9 +120,7 @@ def prefiltered_radiance(dp: _dp.DualParaboloid, R, roughness, n_samples: int = 
     reads level 0: plain importance sampling without filtering).
     """
     R = dr.normalize(Array3f(R))
-    n_pts = dr.width(R)
-    rough = Float(roughness) if not isinstance(roughness, (int, float)) else dr.full(Float, roughness, n_pts)
-    Rk, ak, u1, u2 = _fan_out(R, roughness_to_alpha(rough), n_samples, sequence)
+    Rk, ak, u1, u2 = _fan_out(R, roughness_to_alpha(Float(opaque(roughness))), n_samples, sequence)
     h_local = _is.sample_ggx_h(u1, u2, ak)
     h = _is.to_world(h_local, Rk)
     l = _is.reflect(Rk, h)
@@ -244,8 +245,8 @@ def specular_filtered_is(dp: _dp.DualParaboloid, wo, base_color, roughness, meta
     This is the ladder step between the exact integral and the split sum.
     """
     from .microfacet import F_Schlick, base_color_to_F0
-    wo = dr.normalize(Array3f(wo))
-    alpha = roughness_to_alpha(dr.full(Float, float(roughness), dr.width(wo)))
+    wo = dr.normalize(Array3f(opaque(wo)))
+    alpha = roughness_to_alpha(opaque(float(roughness)))
     v, ak, u1, u2 = _fan_out(wo, alpha, n_samples, sequence)
     h = _is.sample_ggx_h(u1, u2, ak)
     VoH = dr.dot(v, h)
@@ -254,7 +255,7 @@ def specular_filtered_is(dp: _dp.DualParaboloid, wo, base_color, roughness, meta
     pdf = _is.pdf_ggx_l(NoH, VoH, ak)
     lod = _sample_lod(dp, pdf, l, n_samples, lod_bias, lod_formula)
     L = _dp.lookup(dp, l, lod)
-    F0 = base_color_to_F0(Array3f(*[float(x) for x in base_color]), float(metallic))
+    F0 = base_color_to_F0(opaque(base_color), opaque(float(metallic)))
     F = F_Schlick(VoH, F0)
     g_vis = dr.select((NoL > 0) & (VoH > 0) & (NoV > 0),
                       G_separable(NoL, NoV, ak) * VoH / dr.maximum(NoH * NoV, 1e-12), 0.0)

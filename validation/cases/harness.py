@@ -12,7 +12,7 @@ import numpy as np
 from realtime_model import envmap as _envmap
 from realtime_model import inverse_tone_mapping as _itm
 from realtime_model import pipeline as _pipe
-from realtime_model._dr import Array3f, dr
+from realtime_model._dr import Array3f, dr, opaque
 
 from ..io.exr import read_envmap
 from ..records.angle import RTRecord
@@ -93,7 +93,7 @@ class RealtimeHarness:
         its terms, the time it took and the settings of ``pre``."""
         t0 = time.perf_counter()
         wo = _pipe.view_direction(theta_deg, phi_deg)
-        terms = _pipe.shade_plane_terms(pre, material, Array3f(*[float(x) for x in wo]), lights)
+        terms = _pipe.shade_plane_terms(pre, material, opaque(wo), lights)
         L = terms["diffuse"] + terms["specular"] + terms["lights"]
         dr.eval(L, terms)
         seconds = time.perf_counter() - t0

@@ -31,7 +31,7 @@ import numpy as np
 
 from realtime_model import pipeline as _pipe
 from realtime_model import split_sum as _ss
-from realtime_model._dr import Array3f
+from realtime_model._dr import opaque
 from realtime_model.microfacet import base_color_to_F0
 from realtime_model.tone_mapping import luminance
 
@@ -105,7 +105,7 @@ def ladder_steps(pre: _pipe.Precomputed, material: _pipe.Material, theta_deg: fl
     """
     s = pre.settings
     wo = _pipe.view_direction(theta_deg, phi_deg)
-    wo_d = Array3f(*[float(x) for x in wo])
+    wo_d = opaque(wo)
     m, r = material.metallic, material.roughness
     c = np.asarray(material.base_color, float)
     # punctual lights are analytic in the model, the same in every step after the exact one
@@ -114,7 +114,7 @@ def ladder_steps(pre: _pipe.Precomputed, material: _pipe.Material, theta_deg: fl
     sp = s.specular
     fis = _rgb(_ss.specular_filtered_is(pre.dp, wo_d, material.base_color, r, m, sp.samples, sp.lod_bias,
                                         sp.sequence, sp.lod_formula))
-    R = Array3f(-float(wo[0]), -float(wo[1]), float(wo[2]))
+    R = opaque((-float(wo[0]), -float(wo[1]), float(wo[2])))
     first = _rgb(_ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula))
     F0 = base_color_to_F0(c, m)
     albedo = specular_albedo_quadrature(float(wo[2]), r, F0)
