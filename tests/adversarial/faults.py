@@ -25,7 +25,8 @@ ROOT = Path(__file__).resolve().parents[2]
 ENVMAPS = ROOT / "scenes" / "envmaps"
 #: Keys whose values are measured times or dates, or say that a run was resumed: they differ by nature.
 TIMING_KEYS = {"seconds", "started", "finished", "precompute_seconds", "precompute_ms", "shade_ms_per_mpx",
-               "frame_ms", "gt_seconds", "rt_seconds", "resumed", "cached", "gt_cached", "lut_ms"}
+               "frame_ms", "gt_seconds", "rt_seconds", "resumed", "cached", "gt_cached", "lut_ms",
+               "kernels"}  # drjit compiles what its caches lack: counts differ between runs
 SIGNALS = (signal.SIGKILL, signal.SIGINT, signal.SIGTERM)
 EXPECTED_STATUS = {signal.SIGINT: 130, signal.SIGTERM: 143}
 

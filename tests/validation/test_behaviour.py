@@ -16,7 +16,11 @@ when the footprint was halved and outliers got their second check with 4x the sa
 below 7e-7); and when each Monte Carlo pair got a PCG32 stream of its own (new random numbers: the
 exact reference's values and z moved within their noise, nothing else); and when the BRDF LUT took
 Schlick's (1 - v.h)^5 from :func:`realtime_model.microfacet.F_Schlick` (the same power, summed in
-another order: 20 values moved, by at most 6e-6 relative).
+another order: 20 values moved, by at most 6e-6 relative); and when the Monte Carlo reference summed
+its pairs in the kernel, each pair seeded on its own, and the real-time model took its per-case values
+as opaque kernel inputs (new random numbers: the 54 exact specular values moved by 0.69 of their
+combined standard error (sd), at most 1.4; the real-time values by float32 rounding, at most 1e-6
+relative, as the lights now square the roughness in float32; the images not at all).
 """
 import json
 import subprocess
@@ -28,7 +32,7 @@ FIXTURES = ROOT / "tests" / "fixtures"
 #: Measured times, dates, absolute paths and library versions: they differ between runs and machines.
 NOT_COMPARED = {"seconds", "started", "finished", "precompute_seconds", "precompute_ms", "shade_ms_per_mpx",
                 "frame_ms", "gt_seconds", "rt_seconds", "resumed", "cached", "gt_cached", "lut_ms", "file",
-                "versions", "schema_version"}
+                "versions", "schema_version", "kernels"}
 
 
 def differences(want, got, path="") -> list:

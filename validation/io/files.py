@@ -163,13 +163,20 @@ def atomic_write(path, data: bytes, mode: int = 0o644) -> None:
 
 
 def json_text(obj, **kw) -> str:
-    """``obj`` as strict JSON (NaN and infinity as ``null``): what every JSON decorval writes or prints is."""
-    return json.dumps(clean(obj), allow_nan=False, **kw)
+    """``obj`` as strict JSON (NaN and infinity as ``null``): what every JSON decorval writes or prints is.
+
+    Most objects hold no NaN: they are encoded as they are, and only one that does is copied by
+    :func:`clean` first."""
+    try:
+        return json.dumps(obj, allow_nan=False, **kw)
+    except ValueError:
+        return json.dumps(clean(obj), allow_nan=False, **kw)
 
 
 def write_json(path, data) -> None:
-    """Atomically write ``data`` as strict, indented JSON to ``path``."""
-    atomic_write(path, (json_text(data, indent=1) + "\n").encode())
+    """Atomically write ``data`` as strict JSON to ``path``: one line, by the json module's C encoder
+    (indenting takes its pure-Python path, 3-4x slower on a suite's results)."""
+    atomic_write(path, (json_text(data) + "\n").encode())
 
 
 def append_jsonl(path, record) -> None:

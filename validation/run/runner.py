@@ -29,6 +29,7 @@ from ..io.maps import MAP_STEMS
 from ..records.provenance import versions
 from ..records.results import SCHEMA_VERSION, record_error
 from . import progress as _progress
+from .kernels import KernelCounter
 
 #: Seconds between rewrites of results.json during a run (every case goes to cases.jsonl at once).
 RESULTS_WRITE_INTERVAL = 5.0
@@ -118,6 +119,7 @@ class SuiteRunner:
         self.results_path = self.out_dir / "results.json"
         self.journal_path = self.out_dir / "cases.jsonl"
         self.angle = AngleCases(suite, gt_cache)
+        self.kernels = KernelCounter()
         self.data = {
             "schema_version": SCHEMA_VERSION,
             "suite": {"name": suite.name, "file": str(suite.path), "sha256": file_digest(suite.path), "spp": suite.spp,
@@ -207,12 +209,18 @@ class SuiteRunner:
             _progress.resuming(self.progress, len(done), len(done_images))
         write_json(self.out_dir / "run.json", {"signature": self._signature})
         t_start = time.perf_counter()
+        kernels = self.kernels
         try:
-            self.run_angle_cases(done, t_start)
-            if self.suite.images is not None:
-                self.run_images(done_images, t_start)
-            self.finish()
+            with kernels:
+                kernels.phase("cases")
+                self.run_angle_cases(done, t_start)
+                if self.suite.images is not None:
+                    kernels.phase("images")
+                    self.run_images(done_images, t_start)
+                kernels.phase("finish")
+                self.finish()
         finally:
+            self.data["kernels"] = kernels.record()
             write_json(self.results_path, self.data)
         return self.data
 
@@ -232,6 +240,7 @@ class SuiteRunner:
             else:
                 self.angle.ensure_env(case.envmap)
             self.data["cases"].append(record)
+            self.kernels.drain()
             if time.perf_counter() - last_write > RESULTS_WRITE_INTERVAL:
                 write_json(self.results_path, self.data)
                 last_write = time.perf_counter()
@@ -270,6 +279,7 @@ class SuiteRunner:
                                      self.angle.display_exposure(env), self.out_dir, self.gt_cache, phys, cond)
                 append_jsonl(journal, rec)
             self.data["images"].append(rec)
+            self.kernels.drain()
             self.data["images_noise"] = images_noise(self.data["images"], im.spp, im.noise_target)
             write_json(self.results_path, self.data)
             _progress.image_line(self.progress, i + 1, len(cases), rec, time.perf_counter() - t_start)
