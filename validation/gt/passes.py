@@ -37,15 +37,16 @@ def pass_seed(seed: int, k: int) -> int:
     return (x ^ (x >> 31)) & 0xFFFFFFFF
 
 
-def render(scene, spp: int, seed: int, max_samples: int = MAX_PASS_SAMPLES) -> np.ndarray:
-    """``mi.render(scene, spp=spp, seed=seed)`` as an array, in passes of at most ``max_samples`` lanes."""
-    film = scene.sensors()[0].film()
-    size = film.crop_size()
+def render(scene, spp: int, seed: int, max_samples: int = MAX_PASS_SAMPLES, sensor=None) -> np.ndarray:
+    """``mi.render(scene, sensor=sensor, spp=spp, seed=seed)`` as an array, in passes of at most
+    ``max_samples`` lanes; ``sensor`` defaults to the scene's first."""
+    sensor = scene.sensors()[0] if sensor is None else sensor
+    size = sensor.film().crop_size()
     parts = split_spp(spp, int(size[0]) * int(size[1]), max_samples)
     if len(parts) == 1:
-        return np.array(mi.render(scene, spp=int(spp), seed=int(seed)))
+        return np.array(mi.render(scene, sensor=sensor, spp=int(spp), seed=int(seed)))
     acc = None
     for k, n in enumerate(parts):
-        img = np.array(mi.render(scene, spp=int(n), seed=pass_seed(seed, k)), np.float64) * n
+        img = np.array(mi.render(scene, sensor=sensor, spp=int(n), seed=pass_seed(seed, k)), np.float64) * n
         acc = img if acc is None else acc + img
     return acc / float(spp)

@@ -36,6 +36,7 @@ channel and for the Rec.709 luminance.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -47,7 +48,7 @@ from realtime_model.tone_mapping import luminance
 
 from ..io.files import file_digest
 from ..records.angle import GTRecord
-from .cache import through
+from .cache import plain, through
 from . import passes
 from .plugins import load
 from .variant import mi
@@ -149,19 +150,49 @@ def light_dict(light) -> dict:
     return {"type": "point", "position": [float(x) for x in light.position], "intensity": I}
 
 
-def scene_dict(emitter: dict, bsdf: dict, theta_deg: float, phi_deg: float, spp: int,
-               pixels: int = GT_PIXELS, seed: int = 0, lights=()) -> dict:
+def world_dict(emitter: dict, bsdf: dict, lights=()) -> dict:
+    """An angle case's scene without its camera: the direct integrator, the env map, the decor plane and
+    the punctual ``lights`` (what :func:`loaded_world` reuses across views)."""
     T = mi.ScalarTransform4f
     scene = {
         "type": "scene",
         "integrator": {"type": "direct"},
-        "sensor": sensor_dict(theta_deg, phi_deg, spp, pixels, seed),
         "emitter": emitter,
         "decor": {"type": "rectangle", "to_world": T().scale([10.0, 10.0, 1.0]), "bsdf": bsdf},
     }
     for i, light in enumerate(lights):
         scene[f"light_{i}"] = light_dict(light)
     return scene
+
+
+def scene_dict(emitter: dict, bsdf: dict, theta_deg: float, phi_deg: float, spp: int,
+               pixels: int = GT_PIXELS, seed: int = 0, lights=()) -> dict:
+    """The whole scene of an angle case: :func:`world_dict` and its camera (:func:`sensor_dict`)."""
+    return {**world_dict(emitter, bsdf, lights), "sensor": sensor_dict(theta_deg, phi_deg, spp, pixels, seed)}
+
+
+#: Loaded scenes kept for reuse (env map x BSDF x lights; a few, as a suite's physical counterpart renders
+#: alternate with the model's): between the views of a material only the camera changes.
+WORLD_CACHE_SIZE = 4
+_WORLDS: dict = {}
+
+
+def loaded_world(emitter: dict, bsdf: dict, lights=(), key=None):
+    """:func:`world_dict` loaded, or the scene loaded before under ``key`` (None: always load).
+
+    Reusing it skips the scene's load and the env map emitter's sampling distribution, about a fifth of
+    a 1024-spp render. A render through a loaded world and a separately loaded camera
+    (``mi.render(scene, sensor=...)``) is the same to the bit as one of the whole scene
+    (``tests/validation/gt/test_scene.py``)."""
+    if key is None:
+        return load(world_dict(emitter, bsdf, lights))
+    if key not in _WORLDS:
+        while len(_WORLDS) >= WORLD_CACHE_SIZE:
+            _WORLDS.pop(next(iter(_WORLDS)))
+        _WORLDS[key] = load(world_dict(emitter, bsdf, lights))
+    else:
+        _WORLDS[key] = _WORLDS.pop(key)  # most recently used last
+    return _WORLDS[key]
 
 
 def reduce_image(img: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -174,11 +205,14 @@ def reduce_image(img: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float]
 
 
 def render_case(emitter: dict, bsdf: dict, theta_deg: float, phi_deg: float, spp: int,
-                pixels: int = GT_PIXELS, seed: int = 0, lights=()) -> GTRecord:
-    """Render one angle case (env map plus optional punctual ``lights``) and reduce it (module docstring)."""
+                pixels: int = GT_PIXELS, seed: int = 0, lights=(), world_key=None) -> GTRecord:
+    """Render one angle case (env map plus optional punctual ``lights``) and reduce it (module docstring).
+
+    ``world_key``: reuse the scene loaded under that key (:func:`loaded_world`); only the camera is loaded."""
     t0 = time.perf_counter()
-    scene = load(scene_dict(emitter, bsdf, theta_deg, phi_deg, spp, pixels, seed, lights))
-    img = passes.render(scene, spp, seed)
+    scene = loaded_world(emitter, bsdf, lights, world_key)
+    sensor = load(sensor_dict(theta_deg, phi_deg, spp, pixels, seed))
+    img = passes.render(scene, spp, seed, sensor=sensor)
     if not np.all(np.isfinite(img)):
         raise FloatingPointError(f"GT render has non-finite pixels at theta={theta_deg}, phi={phi_deg}")
     mean, se, y, se_y = reduce_image(img)
@@ -214,8 +248,10 @@ class AngleRender:
 
     def render(self) -> GTRecord:
         """Render it (:func:`render_case`)."""
+        world = json.dumps(plain({k: v for k, v in self.key_doc().items()
+                                  if k not in ("theta_deg", "phi_deg", "spp", "pixels", "seed")}), sort_keys=True)
         return render_case(envmap_dict(self.envmap, self.rotation_deg, self.clamp_bad_pixels), self.bsdf,
-                           self.theta_deg, self.phi_deg, self.spp, self.pixels, self.seed, self.lights)
+                           self.theta_deg, self.phi_deg, self.spp, self.pixels, self.seed, self.lights, world)
 
 
 def render_cached(cache, req: AngleRender):

@@ -89,3 +89,21 @@ def test_view_direction_convention():
 
 def test_case_seed_is_deterministic():
     assert G.case_seed("q", "oak", 1.0) == G.case_seed("q", "oak", 1.0) != G.case_seed("q", "oak", 2.0)
+
+
+def test_a_reused_world_renders_every_view_as_a_fresh_scene_does(envmap_path):
+    """Views rendered through one loaded world (:func:`loaded_world`, only the camera loaded per view) are the
+    same to the bit as renders of the whole scene loaded for each view, with or without lights."""
+    from realtime_model.lights import SpotLight
+    from validation.gt import passes
+    from validation.gt.plugins import load
+    em = G.envmap_dict(str(envmap_path("courtyard")), 20.0)
+    bsdf = G.decor_bsdf_dict((0.5, 0.4, 0.3), 0.3, 0.2)
+    spot = SpotLight((0.3, -0.2, 0.5), (0.0, 0.0, 0.0), (2.0, 1.5, 1.0), 25.0, 18.0)
+    for lights in ((), (spot,)):
+        key = ("test-world", len(lights))
+        for theta, phi, seed in ((0.0, 0.0, 3), (75.0, 200.0, 11), (85.0, 10.0, 4)):
+            whole = passes.render(load(G.scene_dict(em, bsdf, theta, phi, 64, 8, seed, lights)), 64, seed)
+            reused = G.render_case(em, bsdf, theta, phi, 64, 8, seed, lights, world_key=key)
+            assert np.array_equal(G.reduce_image(whole)[0], reused.rgb)
+    assert ("test-world", 0) in G._WORLDS and len(G._WORLDS) <= G.WORLD_CACHE_SIZE
