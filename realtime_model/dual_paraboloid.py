@@ -148,9 +148,33 @@ def build(env: _envmap.Equirect, resolution: int = DP_RESOLUTION, levels: int | 
     return build_mips(level0, chans, resolution, levels, mip_filter)
 
 
+def subsample(tex, sub_k: tuple, resolution: int, supersample: int, border: bool):
+    r"""Direction and Jacobian weight of sub-sample ``sub_k = (ki, kj)`` of level-0 texel(s) ``tex`` (UInt32,
+    upper hemisphere then lower, row-major): ``(d, J)``, ``d`` a unit world direction and
+    :math:`J = 4/(1+s^2+t^2)^2`. The one definition :func:`build_level0` and the resampling operator
+    (:mod:`realtime_model.dp_resampling`) share (see :func:`build` for ``border``)."""
+    R, sub = int(resolution), int(supersample)
+    n0 = R * R
+    lower = tex >= n0
+    loc = dr.select(lower, tex - n0, tex)
+    i, j = loc // R, loc % R
+    ki, kj = sub_k
+    s = (Float(j * sub + kj) + 0.5) * (2.0 / (R * sub)) - 1.0
+    t = (Float(i * sub + ki) + 0.5) * (2.0 / (R * sub)) - 1.0
+    if not border:
+        r = dr.sqrt(s * s + t * t)
+        kk = dr.select(r > 1.0, 1.0 / dr.maximum(r, 1e-12), 1.0)
+        s, t = s * kk, t * kk
+    r2 = s * s + t * t
+    inv = 1.0 / (1.0 + r2)
+    z = (1.0 - r2) * inv
+    # (2s, 2t, +-(1 - r^2)) / (1 + r^2) is a unit vector: no normalisation needed
+    return Array3f(2.0 * s * inv, 2.0 * t * inv, dr.select(lower, -z, z)), 4.0 * inv * inv
+
+
 def build_level0(env: _envmap.Equirect, resolution: int = DP_RESOLUTION, supersample: int = DP_SUPERSAMPLE,
                  border: bool = True, levels: int | None = None) -> tuple:
-    r"""Level 0 of both paraboloids: ``(level, chans)``, evaluated.
+    r"""Level 0 of both paraboloids by lookups: ``(level, chans)``, evaluated.
 
     ``level``: three Float arrays of ``2 R^2`` (upper, then lower hemisphere, row-major);
     ``chans``: the packed RGBA array of a ``levels``-level chain (:class:`DualParaboloid`) with level 0
@@ -160,33 +184,28 @@ def build_level0(env: _envmap.Equirect, resolution: int = DP_RESOLUTION, supersa
     .. math:: L_t = \frac{\sum_k J(s_k, t_k)\,L(d(s_k, t_k))}{\sum_k J(s_k, t_k)}, \qquad
               J = \frac{4}{(1 + s^2 + t^2)^2},
 
-    at the sub-sample centres :math:`(s_k, t_k)` of the texel (see :func:`build` for ``border``).
+    at the sub-sample centres :math:`(s_k, t_k)` of the texel (:func:`subsample`). This is the
+    reference of the precomputed operator (:mod:`realtime_model.dp_resampling`), which the pipeline
+    applies instead.
     """
     R, sub = int(resolution), int(supersample)
-    n0 = R * R
-    tex = dr.arange(UInt32, 2 * n0)
-    lower = tex >= n0
-    loc = dr.select(lower, tex - n0, tex)
-    i, j = loc // R, loc % R
-    num = [Float(0.0), Float(0.0), Float(0.0)]
-    den = Float(0.0)
-    for ki in range(sub):
-        for kj in range(sub):
-            s = (Float(j * sub + kj) + 0.5) * (2.0 / (R * sub)) - 1.0
-            t = (Float(i * sub + ki) + 0.5) * (2.0 / (R * sub)) - 1.0
-            if not border:
-                r = dr.sqrt(s * s + t * t)
-                kk = dr.select(r > 1.0, 1.0 / dr.maximum(r, 1e-12), 1.0)
-                s, t = s * kk, t * kk
-            r2 = s * s + t * t
-            inv = 1.0 / (1.0 + r2)
-            z = (1.0 - r2) * inv
-            w = 4.0 * inv * inv
-            # (2s, 2t, +-(1 - r^2)) / (1 + r^2) is a unit vector: no normalisation needed
-            L = _envmap.radiance(env, Array3f(2.0 * s * inv, 2.0 * t * inv, dr.select(lower, -z, z)), unit=True)
-            num = [dr.fma(L[c], w, num[c]) for c in range(3)]
-            den = den + w
+    tex = dr.arange(UInt32, 2 * R * R)
+
+    def body(k, num, den):  # sub-sample k = (k // sub, k % sub), in the order of a row-major loop
+        d, w = subsample(tex, (k // sub, k % sub), R, sub, border)
+        L = _envmap.radiance(env, d, unit=True)
+        return k + 1, Array3f(*[dr.fma(L[c], w, num[c]) for c in range(3)]), den + w
+
+    # a symbolic loop, not unrolled: a 32^2 reference is one small kernel, not 1024 lookups to compile
+    _, num, den = dr.while_loop((dr.zeros(UInt32, 2 * R * R), dr.zeros(Array3f, 2 * R * R), dr.zeros(Float, 2 * R * R)),
+                                lambda k, num, den: k < sub * sub, body)
     level = [num[c] / den for c in range(3)]
+    return level, pack_level0(level, R, levels)
+
+
+def pack_level0(level, resolution: int, levels: int | None = None):
+    """The packed RGBA array of a ``levels``-level chain with level 0 (three Floats of ``2 R^2``) stored, evaluated."""
+    R = int(resolution)
     levels = int(np.log2(R)) + 1 if levels is None else int(levels)
     hemi = sum((R >> k) ** 2 for k in range(levels))
     chans = dr.zeros(Float, 4 * 2 * hemi)  # every texel's RGB is written by the chain's kernels, A stays 0
@@ -194,7 +213,7 @@ def build_level0(env: _envmap.Equirect, resolution: int = DP_RESOLUTION, supersa
     for c in range(3):
         dr.scatter(chans, level[c], dst + c)
     dr.eval(level, chans)
-    return level, chans
+    return chans
 
 
 def build_mips(level0, chans, resolution: int, levels: int | None = None,

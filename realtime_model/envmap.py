@@ -114,11 +114,18 @@ def uv_to_direction(u, v):
 
 
 def radiance(env: Equirect, d, unit: bool = False) -> Array3f:
-    """:math:`L(\\omega)` for world direction(s) ``d`` (normalised here unless ``unit`` says they are)."""
+    r""":math:`L(\omega)` for world direction(s) ``d`` (normalised here unless ``unit`` says they are)."""
     d = Array3f(d) if unit else Array3f(dr.normalize(Array3f(d)))
-    d = world_to_map(d, env.rotation_deg)
+    return bilinear_gather(env.rgba, *texel_coords(env.width, env.height, env.rotation_deg, d))
+
+
+def texel_coords(width: int, height: int, rotation_deg: float, d):
+    """The bilinear lookup of unit world direction(s) ``d`` on a ``width x height`` map (module docstring's
+    convention): the texels ``i00, i01`` (row y0, columns x0, x1), ``i10, i11`` (row y1) and the weights
+    ``fx, fy``. The one definition of where a lookup reads, for :func:`radiance` and :func:`bilinear_taps`."""
+    d = world_to_map(d, rotation_deg)
     u, v = direction_to_uv(d)
-    W, H = env.width, env.height
+    W, H = int(width), int(height)
     x = u * W - 0.5
     y = v * (H - 1)
     x0f = dr.floor(x)
@@ -129,7 +136,14 @@ def radiance(env: Equirect, d, unit: bool = False) -> Array3f:
     x1 = dr.select(x0 + 1 >= W, x0 + 1 - W, x0 + 1)
     y0 = UInt32(dr.maximum(y0f, 0.0))
     i00, i01 = y0 * W + x0, y0 * W + x1
-    return bilinear_gather(env.rgba, i00, i01, i00 + W, i01 + W, fx, fy)
+    return i00, i01, i00 + W, i01 + W, fx, fy
+
+
+def bilinear_taps(width: int, height: int, rotation_deg: float, d) -> tuple:
+    r"""The four ``(texel index, weight)`` taps of the lookup of unit direction(s) ``d`` (:func:`texel_coords`):
+    :math:`L = \sum_k w_k L_{i_k}` with weights :math:`(1-f_x)(1-f_y), f_x(1-f_y), (1-f_x)f_y, f_x f_y`."""
+    i00, i01, i10, i11, fx, fy = texel_coords(width, height, rotation_deg, d)
+    return ((i00, (1.0 - fx) * (1.0 - fy)), (i01, fx * (1.0 - fy)), (i10, (1.0 - fx) * fy), (i11, fx * fy))
 
 
 def bilinear_gather(rgba, i00, i01, i10, i11, fx, fy) -> Array3f:

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import dp_resampling as _dpr
 from . import dual_paraboloid as _dp
 from . import envmap as _envmap
 from . import importance_sampling as _is
@@ -64,8 +65,14 @@ def build_lut(settings: RealtimeSettings) -> np.ndarray:
 
 
 def precompute(env: _envmap.Equirect, settings: RealtimeSettings = RealtimeSettings(),
-               lut: np.ndarray | None = None) -> Precomputed:
-    """SH projection (and the 4x4 matrices at order 3), dual-paraboloid mips, and (unless given) the LUT."""
+               lut: np.ndarray | None = None, operators=None) -> Precomputed:
+    """SH projection (and the 4x4 matrices at order 3), dual-paraboloid mips, and (unless given) the LUT.
+
+    Level 0 of the dual paraboloid is the precomputed resampling operator applied to the map
+    (:mod:`realtime_model.dp_resampling`; :func:`realtime_model.dual_paraboloid.build` is its
+    lookup-by-lookup reference). The operator is made once per map size and settings (kept in memory,
+    and by ``operators``, a store with ``load(key)`` and ``save(op)``, if given); ``seconds`` has
+    ``dp_operator_build``, 0 when it was not built here."""
     sh, dpset = settings.sh, settings.dp
     t0 = time.perf_counter()
     L_lm = _sh.sh_project(_envmap.downsample_box(env, sh.downsample), sh.order)
@@ -76,14 +83,26 @@ def precompute(env: _envmap.Equirect, settings: RealtimeSettings = RealtimeSetti
         w = _sh.sh_window(3, sh.window)
         M = _sh.irradiance_matrices(L_lm * np.array([w[l] for l, _ in _sh.sh_index(3)])[:, None])
     t1 = time.perf_counter()
-    dp = _dp.build(env, dpset.resolution, dpset.mip_levels or None, dpset.supersample, dpset.border, dpset.mip_filter)
-    dr.eval(dp.rgba)
+    op, built = _dpr.operator_for(env.width, env.height, dpset.resolution, dpset.supersample, dpset.border,
+                                  env.rotation_deg, operators)
+    t_op = time.perf_counter()
+    dp = dual_paraboloid(env, op, dpset)
     t2 = time.perf_counter()
     if lut is None:
         lut = build_lut(settings)
     t3 = time.perf_counter()
     return Precomputed(env, L_lm, E_lm, M, dp, lut, settings,
-                       {"sh": t1 - t0, "dual_paraboloid": t2 - t1, "lut": t3 - t2})
+                       {"sh": t1 - t0, "dual_paraboloid": t2 - t_op, "dp_operator_build": t_op - t1 if built else 0.0,
+                        "lut": t3 - t2})
+
+
+def dual_paraboloid(env: _envmap.Equirect, op, dp_settings) -> _dp.DualParaboloid:
+    """The dual paraboloid with its mips: level 0 by the resampling operator ``op``, then the mip chain."""
+    R, levels = dp_settings.resolution, dp_settings.mip_levels or None
+    level0 = _dpr.apply_operator(op, env)
+    dp = _dp.build_mips(level0, _dp.pack_level0(level0, R, levels), R, levels, dp_settings.mip_filter)
+    dr.eval(dp.rgba)
+    return dp
 
 
 def irradiance(pre: Precomputed, n) -> Array3f:

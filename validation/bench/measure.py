@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from realtime_model import dp_resampling as _dpr
 from realtime_model import dual_paraboloid as _dp
 from realtime_model import envmap as _envmap
 from realtime_model import pipeline as _pipe
@@ -114,9 +115,15 @@ def drjit_stages(rgb: np.ndarray, settings, repeats: int) -> dict:
         if sh.order == 3:
             state["M"] = _sh.irradiance_matrices(state["L"])
 
-    def dp_level0():
-        state["dp0"] = _dp.build_level0(env, dps.resolution, dps.supersample, dps.border, dps.mip_levels or None)
+    op, _ = _dpr.operator_for(env.width, env.height, dps.resolution, dps.supersample, dps.border, 0.0)
+
+    def dp_level0():  # per frame: the precomputed operator applied to the map
+        level = _dpr.apply_operator(op, env)
+        state["dp0"] = (level, _dp.pack_level0(level, dps.resolution, dps.mip_levels or None))
         _sync(*state["dp0"])
+
+    def dp_lookups():  # its reference: every lookup made again
+        _sync(*_dp.build_level0(env, dps.resolution, dps.supersample, dps.border, dps.mip_levels or None))
 
     def mips():
         state["dp"] = _dp.build_mips(*state["dp0"], dps.resolution, dps.mip_levels or None, dps.mip_filter)
@@ -131,6 +138,12 @@ def drjit_stages(rgb: np.ndarray, settings, repeats: int) -> dict:
            "SH convolve": _time(convolve, repeats), "dual-paraboloid": _time(dp_level0, repeats),
            "mip generation": _time(mips, repeats)}
     out["total"] = _time(total, repeats)
+    out["dual-paraboloid by lookups (reference)"] = _time(dp_lookups, repeats)
+    t0 = time.perf_counter()
+    again = _dpr.build_operator(env.width, env.height, dps.resolution, dps.supersample, dps.border, 0.0)
+    out["dual-paraboloid operator"] = {"build_ms": 1000.0 * (time.perf_counter() - t0), "entries": again.nnz,
+                                       "entries_per_texel": _dpr.lookups_per_texel(again),
+                                       "lookups_per_texel": dps.supersample ** 2}
     return out
 
 

@@ -35,6 +35,7 @@ from ..reference.lights import footprint_light_stats
 from ..reference.monte_carlo import EnvSampler
 from ..reference.quadrature import exact_irradiance_up
 from .harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx
+from .operators import store_beside
 from .image import envmap_thumbnail_png
 from .views import light_json
 from .ladder import MC_MAX_PAIRS, exact_reference, ladder_steps
@@ -65,7 +66,7 @@ class AngleCases:
     def __init__(self, suite: Suite, gt_cache=None):
         self.suite = suite
         self.gt_cache = gt_cache
-        self.harness = RealtimeHarness(suite.settings)
+        self.harness = RealtimeHarness(suite.settings, store_beside(gt_cache))
         self.envmaps: list = []
         self._exact_E: dict = {}
         self._display_k: dict = {}

@@ -55,8 +55,11 @@ def precompute_ms(pre) -> float:
 class RealtimeHarness:
     """Caches the per-map precomputation of the real-time model across cases."""
 
-    def __init__(self, settings: _pipe.RealtimeSettings):
+    def __init__(self, settings: _pipe.RealtimeSettings, operators=None):
+        """``operators``: where the dual paraboloid's resampling operators are kept between runs
+        (:class:`validation.cases.operators.OperatorStore`), or None (in memory only)."""
         self.settings = settings
+        self.operators = operators
         self._lut = None
         self._pre: dict = {}
         self._ldr: dict = {}
@@ -67,7 +70,7 @@ class RealtimeHarness:
         if key not in self._pre:
             rgb = read_envmap(env_spec.file, env_spec.clamp_bad_pixels)
             env = _envmap.Equirect.from_array(rgb, env_spec.rotation_deg)
-            pre = _pipe.precompute(env, self.settings, self._lut)
+            pre = _pipe.precompute(env, self.settings, self._lut, self.operators)
             self._lut = pre.lut
             self._pre = {key: pre}  # keep one map in memory at a time
         return self._pre[key]
@@ -84,7 +87,7 @@ class RealtimeHarness:
             ld = self.settings.ldr
             env, stats = _itm.ldr_round_trip(hdr.env, ld.exposure_ev, ld.bits, ld.itmo, ld.boost, ld.exponent,
                                              ld.base)
-            self._ldr = {key: (_pipe.precompute(env, self.settings, self._lut), stats)}
+            self._ldr = {key: (_pipe.precompute(env, self.settings, self._lut, self.operators), stats)}
         return self._ldr[key]
 
     def shade(self, pre: _pipe.Precomputed, material: _pipe.Material, theta_deg: float, phi_deg: float,

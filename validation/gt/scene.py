@@ -177,6 +177,11 @@ WORLD_CACHE_SIZE = 4
 _WORLDS: dict = {}
 
 
+def clear_worlds() -> None:
+    """Forget the loaded worlds (a run starts with none, so nothing carries over between runs of a process)."""
+    _WORLDS.clear()
+
+
 def loaded_world(emitter: dict, bsdf: dict, lights=(), key=None):
     """:func:`world_dict` loaded, or the scene loaded before under ``key`` (None: always load).
 
@@ -248,10 +253,16 @@ class AngleRender:
 
     def render(self) -> GTRecord:
         """Render it (:func:`render_case`)."""
-        world = json.dumps(plain({k: v for k, v in self.key_doc().items()
-                                  if k not in ("theta_deg", "phi_deg", "spp", "pixels", "seed")}), sort_keys=True)
         return render_case(envmap_dict(self.envmap, self.rotation_deg, self.clamp_bad_pixels), self.bsdf,
-                           self.theta_deg, self.phi_deg, self.spp, self.pixels, self.seed, self.lights, world)
+                           self.theta_deg, self.phi_deg, self.spp, self.pixels, self.seed, self.lights,
+                           self.world_key())
+
+    def world_key(self) -> str:
+        """What determines the loaded world (:func:`loaded_world`): the map's bytes, rotation and clamping, the
+        BSDF and the Mitsuba dicts of the lights as they are made now; the camera and seed are not in it."""
+        doc = {k: v for k, v in self.key_doc().items() if k not in ("theta_deg", "phi_deg", "spp", "pixels", "seed")}
+        doc["lights"] = [repr(light_dict(light)) for light in self.lights]
+        return json.dumps(plain(doc), sort_keys=True)
 
 
 def render_cached(cache, req: AngleRender):

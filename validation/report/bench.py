@@ -47,6 +47,25 @@ def _stages(data) -> str:
     return "\n".join(h)
 
 
+def _operator(data) -> str | None:
+    """Level 0 by the precomputed resampling operator: its one-off build beside what a frame pays."""
+    keys = [k for k in data["sizes"] if "dual-paraboloid operator" in data["sizes"][k]["stages"]]
+    if not keys:
+        return None
+    h = ["<h2>Dual-paraboloid level 0: the resampling operator</h2><p>Built once per capture size and settings "
+         "(kept in memory and beside the GT cache), then applied per frame; the lookup-by-lookup build is its "
+         "reference.</p><table><tr><th class='l'>size</th><th>build ms (once)</th><th>entries per texel</th>"
+         "<th>lookups per texel</th><th>per frame ms</th><th>by lookups ms</th></tr>"]
+    for k in keys:
+        st = data["sizes"][k]["stages"]
+        op = st["dual-paraboloid operator"]
+        h.append(f"<tr><td class='l'>{k}</td><td>{op['build_ms']:.0f}</td><td>{op['entries_per_texel']:.1f}</td>"
+                 f"<td>{op['lookups_per_texel']}</td><td>{st['dual-paraboloid']['median_ms']:.2f}</td>"
+                 f"<td>{st['dual-paraboloid by lookups (reference)']['median_ms']:.2f}</td></tr>")
+    h.append("</table>")
+    return "\n".join(h)
+
+
 def _baselines(data) -> str:
     """The total against the streaming floor and against numpy, per size."""
     keys = list(data["sizes"])
@@ -110,6 +129,6 @@ def build_bench_report(data: dict, out_path) -> Path:
             f"(whose extra time, mostly JIT compilation, is the 'jit' column); versions "
             f"{esc(str(data['versions']))}."
             + (" GPU (cuda): not measured on this machine." if data["backend"] != "cuda" else "") + "</p>"]
-    sections = [_stages(data), _baselines(data), _supersample_trade(data), _forward_and_growth(data)]
+    sections = [_stages(data), _operator(data), _baselines(data), _supersample_trade(data), _forward_and_growth(data)]
     out_path.write_text(html_page("decorval bench", head + [s for s in sections if s is not None]))
     return out_path

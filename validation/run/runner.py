@@ -21,7 +21,7 @@ from ..analysis.noise import gt_noise_check, images_noise
 from ..analysis.summary import accuracy
 from ..cases.angle import AngleCases
 from ..config import Suite
-from ..gt.scene import gt_settings
+from ..gt.scene import clear_worlds, gt_settings
 from ..io.errors import InputError
 from ..io.files import (append_jsonl, file_digest, non_finite_paths, read_input, read_jsonl_lines, rewrite_jsonl,
                         source_digest, write_json)
@@ -202,6 +202,7 @@ class SuiteRunner:
         for tmp in [*self.out_dir.glob(".tmp-*"), *self.out_dir.glob("images/.tmp-*")]:
             tmp.unlink(missing_ok=True)  # what a killed run's atomic writes left (io.files.atomic_write)
         self._signature = self.signature()
+        clear_worlds()
         done = self._resumable(self.journal_path, _angle_key, "case")
         done_images = self._resumable(self.out_dir / "images.jsonl", _image_key, "image")
         if done or done_images:
