@@ -20,7 +20,9 @@ another order: 20 values moved, by at most 6e-6 relative); and when the Monte Ca
 its pairs in the kernel, each pair seeded on its own, and the real-time model took its per-case values
 as opaque kernel inputs (new random numbers: the 54 exact specular values moved by 0.69 of their
 combined standard error (sd), at most 1.4; the real-time values by float32 rounding, at most 1e-6
-relative, as the lights now square the roughness in float32; the images not at all).
+relative, as the lights now square the roughness in float32; the images not at all); and when level 0
+of the dual paraboloid came from its precomputed resampling operator (the same weights summed in
+another order: the real-time values moved by at most 1.6e-7 relative, the GT and exact values not).
 """
 import json
 import subprocess

@@ -95,7 +95,9 @@ def _sync(*xs):
     dr.sync_thread()
 
 
-def drjit_stages(rgb: np.ndarray, settings, repeats: int) -> dict:
+def drjit_stages(rgb: np.ndarray, settings, repeats: int) -> tuple:
+    """``(stages, dp_operator)``: each stage timed per frame, and the resampling operator of level 0 (its
+    build once, its entries, and the lookups it replaces timed per frame)."""
     env = _envmap.Equirect.from_array(rgb)
     sh, dps = settings.sh, settings.dp
     state = {}
@@ -138,13 +140,12 @@ def drjit_stages(rgb: np.ndarray, settings, repeats: int) -> dict:
            "SH convolve": _time(convolve, repeats), "dual-paraboloid": _time(dp_level0, repeats),
            "mip generation": _time(mips, repeats)}
     out["total"] = _time(total, repeats)
-    out["dual-paraboloid by lookups (reference)"] = _time(dp_lookups, repeats)
     t0 = time.perf_counter()
     again = _dpr.build_operator(env.width, env.height, dps.resolution, dps.supersample, dps.border, 0.0)
-    out["dual-paraboloid operator"] = {"build_ms": 1000.0 * (time.perf_counter() - t0), "entries": again.nnz,
-                                       "entries_per_texel": _dpr.lookups_per_texel(again),
-                                       "lookups_per_texel": dps.supersample ** 2}
-    return out
+    operator = {"build_ms": 1000.0 * (time.perf_counter() - t0), "entries": again.nnz,
+                "entries_per_texel": _dpr.lookups_per_texel(again), "lookups_per_texel": dps.supersample ** 2,
+                "by_lookups": _time(dp_lookups, repeats)}
+    return out, operator
 
 
 def floor_ms(rgb: np.ndarray, repeats: int) -> dict:
@@ -307,12 +308,12 @@ def run_bench(sizes, backend: str, repeats: int = 7, samples=(8, 32, 128), setti
         key = f"{w}x{h}"
         if progress is not None:
             print(f"[bench] {key}", file=progress, flush=True)
-        st = drjit_stages(rgb, settings, repeats)
+        st, operator = drjit_stages(rgb, settings, repeats)
         npy = numpy_stages(rgb, settings, max(1, min(repeats, 3)))
         fl = floor_ms(rgb, repeats)
         tot = st["total"]["median_ms"]
         data["sizes"][key] = {
-            "texels": w * h, "stages": st, "numpy": npy, "floor": fl,
+            "texels": w * h, "stages": st, "dp_operator": operator, "numpy": npy, "floor": fl,
             "ratios": {"total_over_floor": tot / fl["median_ms"] if fl["median_ms"] > 0 else None,
                        "numpy_over_total": npy["total"]["median_ms"] / tot if tot > 0 else None}}
     w0, h0 = sizes[min(range(len(sizes)), key=lambda i: abs(sizes[i][0] - 2048))]

@@ -15,8 +15,12 @@ import numpy as np
 
 from realtime_model.dp_resampling import ResamplingOperator
 
-from ..io.files import atomic_write, read_input
+from ..io.files import atomic_write, read_input, source_digest
 
+#: The sources an operator is made by: part of its file's name.
+OPERATOR_SOURCES = ("realtime_model/dp_resampling.py", "realtime_model/dual_paraboloid.py", "realtime_model/envmap.py",
+                    "realtime_model/_dr.py")
+_CODE: list = []
 #: The largest operator file read back (a 512^2 paraboloid at 16^2 lookups is about 60 MB).
 MAX_OPERATOR_BYTES = 2 ** 30
 
@@ -28,7 +32,11 @@ class OperatorStore:
         self.root = Path(root)
 
     def _path(self, key: tuple) -> Path:
-        return self.root / f"{hashlib.sha256(repr(key).encode()).hexdigest()[:32]}.npz"
+        """The file of ``key``, named by a hash of the key and of the sources that build an operator, so that a
+        change to how operators are made (or where a lookup reads) never reads an old one back."""
+        if not _CODE:
+            _CODE.append(source_digest(*OPERATOR_SOURCES))
+        return self.root / f"{hashlib.sha256((repr(key) + _CODE[0]).encode()).hexdigest()[:32]}.npz"
 
     def load(self, key: tuple):
         """The stored operator of ``key``, or None (none stored, or not readable as that operator)."""

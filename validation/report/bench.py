@@ -49,7 +49,7 @@ def _stages(data) -> str:
 
 def _operator(data) -> str | None:
     """Level 0 by the precomputed resampling operator: its one-off build beside what a frame pays."""
-    keys = [k for k in data["sizes"] if "dual-paraboloid operator" in data["sizes"][k]["stages"]]
+    keys = [k for k in data["sizes"] if "dp_operator" in data["sizes"][k]]
     if not keys:
         return None
     h = ["<h2>Dual-paraboloid level 0: the resampling operator</h2><p>Built once per capture size and settings "
@@ -58,10 +58,10 @@ def _operator(data) -> str | None:
          "<th>lookups per texel</th><th>per frame ms</th><th>by lookups ms</th></tr>"]
     for k in keys:
         st = data["sizes"][k]["stages"]
-        op = st["dual-paraboloid operator"]
+        op = data["sizes"][k]["dp_operator"]
         h.append(f"<tr><td class='l'>{k}</td><td>{op['build_ms']:.0f}</td><td>{op['entries_per_texel']:.1f}</td>"
                  f"<td>{op['lookups_per_texel']}</td><td>{st['dual-paraboloid']['median_ms']:.2f}</td>"
-                 f"<td>{st['dual-paraboloid by lookups (reference)']['median_ms']:.2f}</td></tr>")
+                 f"<td>{op['by_lookups']['median_ms']:.2f}</td></tr>")
     h.append("</table>")
     return "\n".join(h)
 

@@ -5,6 +5,7 @@
 """
 import math
 
+from realtime_model import dp_resampling as _dpr
 from realtime_model import dual_paraboloid as _dp
 from realtime_model import envmap as _env
 from realtime_model import microfacet as _mf
@@ -66,14 +67,16 @@ def _schlick_exponent_4(mp):
 
 
 def _env_lookup_half_texel(mp):
-    orig = _env.radiance
+    orig = _env.texel_coords
 
-    def shifted(env, d, unit=False):  # x = u W instead of u W - 0.5: half a texel in phi
-        a = math.pi / env.width
+    def shifted(width, height, rotation_deg, d):  # x = u W instead of u W - 0.5: half a texel in phi
+        a = math.pi / width
         c, s = math.cos(a), math.sin(a)
         d = _env.Array3f(d)
-        return orig(env, _env.Array3f(c * d.x + s * d.y, -s * d.x + c * d.y, d.z), unit)
-    mp.setattr(_env, "radiance", shifted)
+        return orig(width, height, rotation_deg, _env.Array3f(c * d.x + s * d.y, -s * d.x + c * d.y, d.z))
+    mp.setattr(_env, "texel_coords", shifted)
+    # the dual paraboloid's resampling operator is made from the lookup: one made before must not be reused
+    mp.setattr(_dpr, "OPERATOR_VERSION", "injected")
 
 
 INJECTIONS = {
