@@ -6,6 +6,7 @@ One module per technique of the pipeline:
 - :mod:`.microfacet` -- the metalness-roughness Cook-Torrance GGX BRDF;
 - :mod:`.sh_irradiance` -- SH transform, integrate, convolve, matrix form;
 - :mod:`.dual_paraboloid` -- dual-paraboloid map with mip chain;
+- :mod:`.dp_resampling` -- its level 0 as a precomputed sparse resampling operator;
 - :mod:`.importance_sampling` -- Hammersley, GGX sampling, filtered samples;
 - :mod:`.split_sum` -- prefiltered radiance and the 2D BRDF LUT;
 - :mod:`.lights` -- analytic point and spot lights;

@@ -69,9 +69,26 @@ class ResamplingOperator:
         return int(len(self.row_start) - 1)
 
     def device(self) -> tuple:
-        """``(row_start, src, weight)`` as drjit arrays (made once)."""
+        """The operator as the kernel reads it (made once): ``(K, ell_src, ell_weight, rem_start, rem_src,
+        rem_weight)``. Each row's first ``K`` entries are stored entry-major (entry ``j`` of row ``t`` at
+        ``j * rows + t``, rows with fewer padded with weight 0), so that the lanes of a packet read
+        neighbouring addresses and the ``K`` steps unroll; the rest of a long row (near the map's poles) stays
+        in CSR form, ``rem_*``, for a loop. ``K`` is the median row length (it measured fastest)."""
         if not self._device:
-            self._device.extend([UInt32(self.row_start), UInt32(self.src), Float(self.weight)])
+            counts = np.diff(self.row_start.astype(np.int64))
+            K = int(max(1, np.percentile(counts, 50))) if len(counts) else 1
+            rows = self.rows
+            j = np.arange(self.nnz) - np.repeat(self.row_start[:-1].astype(np.int64), counts)
+            t = np.repeat(np.arange(rows), counts)
+            head = j < K
+            ell_src = np.zeros(K * rows, np.uint32)
+            ell_w = np.zeros(K * rows, np.float32)
+            ell_src[j[head] * rows + t[head]] = self.src[head]
+            ell_w[j[head] * rows + t[head]] = self.weight[head]
+            rem_counts = np.maximum(counts - K, 0)
+            rem_start = np.concatenate([[0], np.cumsum(rem_counts)]).astype(np.uint32)
+            self._device.extend([K, UInt32(ell_src), Float(ell_w), UInt32(rem_start), UInt32(self.src[~head]),
+                                 Float(self.weight[~head])])
         return tuple(self._device)
 
     def to_arrays(self) -> dict:
@@ -158,22 +175,29 @@ def _group(keys: np.ndarray) -> tuple:
 def apply_operator(op: ResamplingOperator, env: _envmap.Equirect) -> list:
     """Level 0 of both paraboloids from ``env`` through ``op``: three Float arrays of ``2 R^2`` texels.
 
-    One kernel: a lane per paraboloid texel loops over its row, adding weight times the RGBA-packed
-    source texel (one 16-byte gather per entry)."""
+    One kernel: a lane per paraboloid texel adds weight times the RGBA-packed source texel (one 16-byte
+    gather per entry) over its row: the first entries unrolled, the rest of a long row in a loop
+    (:meth:`ResamplingOperator.device`). The sum's order is the row's, so the values do not depend on
+    how the row is split."""
     if op.key[1:3] != (env.width, env.height) or op.key[6] != float(env.rotation_deg):
         raise ValueError(f"operator for a {op.key[1]}x{op.key[2]} map at {op.key[6]} deg, not for "
                          f"{env.width}x{env.height} at {env.rotation_deg} deg")
-    row_start, src, weight = op.device()
-    t = dr.arange(UInt32, op.rows)
-    end = dr.gather(UInt32, row_start, t + 1)
+    K, ell_src, ell_w, rem_start, rem_src, rem_w = op.device()
+    rows = op.rows
+    t = dr.arange(UInt32, rows)
     rgba = env.rgba
+    acc = dr.zeros(Array4f, rows)
+    for j in range(K):  # the first K entries of every row, unrolled, lanes reading neighbouring addresses
+        acc = dr.fma(dr.gather(Array4f, rgba, dr.gather(UInt32, ell_src, t + j * rows)),
+                     dr.gather(Float, ell_w, t + j * rows), acc)
+    end = dr.gather(UInt32, rem_start, t + 1)
 
-    def body(k, acc):
-        w = dr.gather(Float, weight, k)
-        return k + 1, dr.fma(dr.gather(Array4f, rgba, dr.gather(UInt32, src, k)), w, acc)
+    def body(k, acc):  # the rest of the long rows
+        w = dr.gather(Float, rem_w, k)
+        return k + 1, dr.fma(dr.gather(Array4f, rgba, dr.gather(UInt32, rem_src, k)), w, acc)
 
-    _, acc = dr.while_loop((dr.gather(UInt32, row_start, t), dr.zeros(Array4f, op.rows)),
-                           lambda k, acc: k < end, body)
+    if dr.width(rem_src):
+        _, acc = dr.while_loop((dr.gather(UInt32, rem_start, t), acc), lambda k, acc: k < end, body)
     return [acc.x, acc.y, acc.z]
 
 

@@ -2,7 +2,7 @@
 
 Holds the angle cases (:mod:`.angle`), the image cases (:mod:`.image`), the procedural decors
 (:mod:`.decor`), the named views (:mod:`.views`), the approximation ladder (:mod:`.ladder`), the
-real-time harness (:mod:`.harness`), the GT noise study (:mod:`.study`) and the stability checks at
+real-time harness (:mod:`.harness`) with its store of dual-paraboloid operators (:mod:`.operators`), the GT noise study (:mod:`.study`) and the stability checks at
 the extremes (:mod:`.stability`).
 
 May import: :mod:`validation.gt`, :mod:`validation.reference`, :mod:`validation.analysis`,

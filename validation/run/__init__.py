@@ -1,5 +1,5 @@
 """Running suites: the loop over cases, the journals and resuming (:mod:`.runner`), speed-accuracy sweeps
-(:mod:`.sweep`) and the lines a run prints (:mod:`.progress`).
+(:mod:`.sweep`), the lines a run prints (:mod:`.progress`) and its drjit kernel counts (:mod:`.kernels`).
 
 May import every layer below: :mod:`validation.cases`, :mod:`validation.gt`, :mod:`validation.config`,
 :mod:`validation.analysis`, :mod:`validation.records`, :mod:`validation.reference`, :mod:`validation.io`;
