@@ -198,6 +198,7 @@ def apply_operator(op: ResamplingOperator, env: _envmap.Equirect) -> list:
 
     if dr.width(rem_src):
         _, acc = dr.while_loop((dr.gather(UInt32, rem_start, t), acc), lambda k, acc: k < end, body)
+    dr.eval(acc)  # evaluated here: traced into the scatters that pack it, it cost 3x as much
     return [acc.x, acc.y, acc.z]
 
 
