@@ -217,8 +217,8 @@ def forward_ms_per_mpx(rgb: np.ndarray, settings, samples_list, repeats: int, pi
 
 #: Captured map of the accuracy column of the ``dp.supersample`` trade (the brightest small lamps of the six).
 TRADE_MAP = Path(__file__).resolve().parents[2] / "scenes" / "envmaps" / "interior.exr"
-TRADE_SUPERSAMPLES = (1, 2, 4)
-TRADE_REFERENCE = 16
+TRADE_SUPERSAMPLES = (1, 2, 4, 8, 16)
+TRADE_REFERENCE = 32
 
 
 def dp_level_errors(levels, ref, which=(0, 2, 4)) -> dict:
@@ -239,7 +239,7 @@ def supersample_trade(rgb: np.ndarray, settings, repeats: int) -> dict:
 
     Time: the whole precompute on the bench map. Accuracy: on a captured map (:data:`TRADE_MAP`,
     whose lamps are a few texels of up to 25,000x the sensor's white), each level's RMS difference
-    from a ``16 x 16``-lookup build, relative to the level's mean: a lookup grid too coarse for
+    from a ``32 x 32``-lookup build, relative to the level's mean: a lookup grid too coarse for
     such lamps hits or misses them, and the coarser levels inherit it.
     """
     env = _envmap.Equirect.from_array(rgb)

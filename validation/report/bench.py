@@ -53,7 +53,7 @@ def _operator(data) -> str | None:
     if not keys:
         return None
     h = ["<h2>Dual-paraboloid level 0: the resampling operator</h2><p>Built once per capture size and settings "
-         "(kept in memory and beside the GT cache), then applied per frame; the lookup-by-lookup build is its "
+         "(kept in memory and in the GT cache's folder), then applied per frame; the lookup-by-lookup build is its "
          "reference.</p><table><tr><th class='l'>size</th><th>build ms (once)</th><th>entries per texel</th>"
          "<th>lookups per texel</th><th>per frame ms</th><th>by lookups ms</th></tr>"]
     for k in keys:

@@ -27,11 +27,12 @@ def test_bench_writes_json_and_report(tmp_path, capsys):
         assert s["floor"]["median_ms"] == min(s["floor"]["methods"].values())
     assert set(d["forward"]["ms_per_mpx"]) == {"4", "8"}
     tr = d["supersample_trade"]
-    assert set(tr["rows"]) == {"1", "2", "4"} and tr["default"] == 4 and tr["map"] == "interior.exr"
+    assert set(tr["rows"]) == {"1", "2", "4", "8", "16"} and tr["default"] == 4 and tr["map"] == "interior.exr"
+    assert tr["reference_supersample"] == 32
     err = {k: r["level_rms_error"] for k, r in tr["rows"].items()}
-    # more lookups per texel, closer to the 16 x 16 reference, on every level reported
+    # more lookups per texel, closer to the 32 x 32 reference, on every level reported
     for lvl in ("0", "2", "4"):
-        assert err["4"][lvl] < err["1"][lvl]
+        assert err["16"][lvl] < err["4"][lvl] < err["1"][lvl]
     assert set(d["growth"]) >= set(STAGES) | {"forward vs samples"}
     assert d["seed_table_1"]["stages_ms"]["total"] == list(SEED_TABLE_1["total"])
     html = (out / "bench.html").read_text()
