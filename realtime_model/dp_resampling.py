@@ -21,6 +21,7 @@ disk (:meth:`ResamplingOperator.to_arrays`, :meth:`ResamplingOperator.from_array
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -116,7 +117,6 @@ class ResamplingOperator:
 def build_operator(width: int, height: int, resolution: int, supersample: int, border: bool = True,
                    rotation_deg: float = 0.0) -> ResamplingOperator:
     """The operator of level 0 (module docstring), built in chunks of paraboloid texels."""
-    import time
     t0 = time.perf_counter()
     key = operator_key(width, height, resolution, supersample, border, rotation_deg)
     R, sub = int(resolution), int(supersample)
@@ -148,7 +148,7 @@ def build_operator(width: int, height: int, resolution: int, supersample: int, b
         c_row = row[starts]
         c00, c01 = np.asarray(i00, np.int64)[starts], np.asarray(i01, np.int64)[starts]
         keys = np.concatenate([c_row * WH + c for c in (c00, c01, c00 + int(width), c01 + int(width))])
-        uniq, _, inv = _group(keys)
+        uniq, inv = _group(keys)
         wsum = np.bincount(inv, weights=np.concatenate(corner_w), minlength=len(uniq))
         keep = wsum != 0.0
         r = uniq[keep] // WH
@@ -161,15 +161,14 @@ def build_operator(width: int, height: int, resolution: int, supersample: int, b
 
 
 def _group(keys: np.ndarray) -> tuple:
-    """``(unique keys ascending, index of one member of each, group of every key)``: ``np.unique`` with
-    ``return_index, return_inverse``, by one unstable argsort (about twice as fast)."""
+    """``(unique keys ascending, group of every key)``: ``np.unique`` with ``return_inverse``, by one
+    unstable argsort (about twice as fast)."""
     order = np.argsort(keys)
     s = keys[order]
     start = np.concatenate([[True], s[1:] != s[:-1]])
-    gid = np.cumsum(start) - 1
     inv = np.empty(len(keys), np.int64)
-    inv[order] = gid
-    return s[start], order[start], inv
+    inv[order] = np.cumsum(start) - 1
+    return s[start], inv
 
 
 def apply_operator(op: ResamplingOperator, env: _envmap.Equirect) -> list:
@@ -225,6 +224,6 @@ def operator_for(width: int, height: int, resolution: int, supersample: int, bor
     return op, built
 
 
-def lookups_per_texel(op: ResamplingOperator) -> float:
+def entries_per_texel(op: ResamplingOperator) -> float:
     """Mean entries per row: what a frame reads per paraboloid texel."""
     return op.nnz / max(op.rows, 1)

@@ -117,7 +117,13 @@ def drjit_stages(rgb: np.ndarray, settings, repeats: int) -> tuple:
         if sh.order == 3:
             state["M"] = _sh.irradiance_matrices(state["L"])
 
-    op, _ = _dpr.operator_for(env.width, env.height, dps.resolution, dps.supersample, dps.border, 0.0)
+    key = (env.width, env.height, dps.resolution, dps.supersample, dps.border, 0.0)
+    t0 = time.perf_counter()  # what a new capture size costs, once; kept in memory for the total below
+    op, built = _dpr.operator_for(*key)
+    if not built:  # made earlier in this process: make it again, only to time it
+        t0 = time.perf_counter()
+        _dpr.build_operator(*key)
+    build_ms = 1000.0 * (time.perf_counter() - t0)
 
     def dp_level0():  # per frame: the precomputed operator applied to the map
         level = _dpr.apply_operator(op, env)
@@ -140,10 +146,8 @@ def drjit_stages(rgb: np.ndarray, settings, repeats: int) -> tuple:
            "SH convolve": _time(convolve, repeats), "dual-paraboloid": _time(dp_level0, repeats),
            "mip generation": _time(mips, repeats)}
     out["total"] = _time(total, repeats)
-    t0 = time.perf_counter()
-    again = _dpr.build_operator(env.width, env.height, dps.resolution, dps.supersample, dps.border, 0.0)
-    operator = {"build_ms": 1000.0 * (time.perf_counter() - t0), "entries": again.nnz,
-                "entries_per_texel": _dpr.lookups_per_texel(again), "lookups_per_texel": dps.supersample ** 2,
+    operator = {"build_ms": build_ms, "entries": op.nnz,
+                "entries_per_texel": _dpr.entries_per_texel(op), "lookups_per_texel": dps.supersample ** 2,
                 "by_lookups": _time(dp_lookups, repeats)}
     return out, operator
 

@@ -39,7 +39,7 @@ import numpy as np
 from realtime_model import envmap as _envmap
 from realtime_model import importance_sampling as _is
 from realtime_model import microfacet as _mf
-from realtime_model._dr import PCG32, Array3f, Array3f64, Float, UInt32, UInt64, dr
+from realtime_model._dr import PCG32, Array3f, Array3f64, Float, UInt32, UInt64, dr, opaque
 
 from realtime_model.tone_mapping import REC709_Y
 
@@ -127,11 +127,10 @@ LANES = 1 << 16
 
 
 def _inputs(wo, base_color, roughness: float, metallic: float, seed: int) -> tuple:
-    """An estimate's per-case values as opaque kernel inputs (``dr.opaque``): not baked into the kernel as
+    """An estimate's per-case values as opaque kernel inputs (:func:`realtime_model._dr.opaque`): not baked into the kernel as
     literals, so that one compiled kernel serves every view, material and seed on a map of a given size."""
     v = np.asarray(wo, float) / np.linalg.norm(wo)
-    vec = lambda x: Array3f(*[dr.opaque(Float, float(t)) for t in x])  # noqa: E731
-    return (vec(v), vec(base_color), dr.opaque(Float, float(roughness)), dr.opaque(Float, float(metallic)),
+    return (opaque(v), opaque(base_color), opaque(float(roughness)), opaque(float(metallic)),
             dr.opaque(UInt64, _splitmix64(seed)), dr.opaque(UInt64, stream_base(seed)))
 
 

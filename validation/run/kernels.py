@@ -53,8 +53,7 @@ class KernelCounter:
         """Move drjit's history into the counts (the history holds each kernel's IR: drained often, it stays small)."""
         if not dr.flag(dr.JitFlag.KernelHistory):
             return
-        hist = dr.kernel_history([dr.KernelType.JIT])
-        dr.kernel_history_clear()
+        hist = dr.kernel_history([dr.KernelType.JIT])  # returns the history and clears it
         counts = self._counts.setdefault(self._phase, dict.fromkeys(FIELDS, 0))
         hashes = self._hashes.setdefault(self._phase, set())
         for h in hist:
