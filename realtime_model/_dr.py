@@ -11,6 +11,8 @@
 import importlib
 import os
 
+import numpy as np
+
 from ._backend import BackendError, ensure_llvm
 
 BACKENDS = ("llvm", "cuda")
@@ -53,3 +55,33 @@ def opaque(value):
     if isinstance(value, (int, float)) or getattr(value, "ndim", None) == 0:
         return dr.opaque(Float, float(value))
     return Array3f(*[dr.opaque(Float, float(x)) for x in value])
+
+
+#: Byte alignment of the numpy memory that :func:`from_numpy` hands to drjit (an AVX-512 vector).
+ALIGN = 64
+_DTYPES = {dr.VarType.Float32: np.float32, dr.VarType.Float64: np.float64, dr.VarType.UInt32: np.uint32,
+           dr.VarType.UInt64: np.uint64, dr.VarType.Int32: np.int32}
+
+
+def from_numpy(a, T=None):
+    """A numpy array as a flat drjit array of type ``T`` (default ``Float``), read from 64-byte aligned memory.
+
+    drjit maps numpy memory into a kernel without copying it, and its LLVM backend records whether the
+    pointer is aligned to a full vector (``align 64``) or not (``align 1``) in the kernel's IR. Where numpy's
+    allocator puts a small array is left to chance, so the same computation would hash differently from run
+    to run and miss drjit's kernel cache. Every numpy array that enters a kernel goes through here (an
+    aligned copy where the array is not aligned already)."""
+    T = Float if T is None else T
+    a = np.ascontiguousarray(a, _DTYPES[dr.type_v(T)]).ravel()
+    if a.ctypes.data % ALIGN:
+        buf = np.empty(a.size + ALIGN // a.itemsize, a.dtype)
+        off = (-buf.ctypes.data % ALIGN) // a.itemsize
+        buf[off:off + a.size] = a
+        a = buf[off:off + a.size]
+    return T(a)
+
+
+def vec3_from_numpy(a):
+    """An ``(n, 3)`` numpy array as an ``Array3f``, each column through :func:`from_numpy`."""
+    a = np.asarray(a)
+    return Array3f(*(from_numpy(a[:, k]) for k in range(3)))

@@ -28,7 +28,7 @@ import numpy as np
 
 from . import dual_paraboloid as _dp
 from . import envmap as _envmap
-from ._dr import Array4f, Float, UInt32, dr
+from ._dr import Array4f, Float, UInt32, dr, from_numpy
 
 #: Paraboloid texels whose lookups are merged in one pass of the build (bounds its memory).
 BUILD_CHUNK_LOOKUPS = 1 << 23
@@ -88,8 +88,8 @@ class ResamplingOperator:
             ell_w[j[head] * rows + t[head]] = self.weight[head]
             rem_counts = np.maximum(counts - K, 0)
             rem_start = np.concatenate([[0], np.cumsum(rem_counts)]).astype(np.uint32)
-            self._device.extend([K, UInt32(ell_src), Float(ell_w), UInt32(rem_start), UInt32(self.src[~head]),
-                                 Float(self.weight[~head])])
+            self._device.extend([K, from_numpy(ell_src, UInt32), from_numpy(ell_w), from_numpy(rem_start, UInt32),
+                                 from_numpy(self.src[~head], UInt32), from_numpy(self.weight[~head])])
         return tuple(self._device)
 
     def to_arrays(self) -> dict:

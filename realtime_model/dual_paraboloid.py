@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import envmap as _envmap
-from ._dr import Array3f, Float, UInt32, dr
+from ._dr import Array3f, Float, UInt32, dr, from_numpy
 
 #: Resolution of each paraboloid (texels per side) of the finest level.
 DP_RESOLUTION = 256
@@ -247,7 +247,7 @@ def build_mips(level0, chans, resolution: int, levels: int | None = None,
         for c in range(3):  # into the packed layout, in the kernel that computes the level
             dr.scatter(chans, level[c], dst + c)
         dr.eval(level, chans)
-    return DualParaboloid(chans, R, levels, UInt32(offsets), hemi)
+    return DualParaboloid(chans, R, levels, from_numpy(offsets, UInt32), hemi)
 
 
 _MIP_TABLES: dict = {}
@@ -275,8 +275,7 @@ def _mip_tables(res: int, mip_filter: str):
                 wk.append(np.tile(w[2 * pi + a, 2 * pj + b].ravel(), 2))
         wk = np.array(wk)
         wk /= wk.sum(axis=0, keepdims=True)
-        _MIP_TABLES[key] = (UInt32(np.concatenate(idx).astype(np.uint32)),
-                            Float(np.ascontiguousarray(wk, np.float32).ravel()))
+        _MIP_TABLES[key] = (from_numpy(np.concatenate(idx), UInt32), from_numpy(wk))
     return _MIP_TABLES[key]
 
 
@@ -289,7 +288,7 @@ def _pack_index(R: int, levels: int, lvl: int):
         sizes = [(R >> k) ** 2 for k in range(levels)]
         hemi, off, n = sum(sizes), sum(sizes[:lvl]), sizes[lvl]
         q = np.arange(2 * n)
-        _MIP_TABLES[key] = UInt32(np.where(q >= n, q - n + hemi, q).astype(np.uint32) + off)
+        _MIP_TABLES[key] = from_numpy(np.where(q >= n, q - n + hemi, q) + off, UInt32)
     return _MIP_TABLES[key]
 
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._dr import Array3f, Array4f, Float, UInt32, dr
+from ._dr import Array3f, Array4f, Float, UInt32, dr, from_numpy
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,7 @@ class Equirect:
         rgb = np.asarray(rgb, dtype=np.float32)
         if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.shape[0] < 2 or rgb.shape[1] < 2:
             raise ValueError(f"environment map must be (H>=2, W>=2, 3), got {rgb.shape}")
-        chans = tuple(Float(np.ascontiguousarray(rgb[:, :, c]).ravel()) for c in range(3))
+        chans = tuple(from_numpy(rgb[:, :, c]) for c in range(3))
         return Equirect(chans, int(rgb.shape[1]), int(rgb.shape[0]), float(rotation_deg))
 
 
@@ -200,9 +200,9 @@ def _texel_directions_and_weights(width: int, height: int, rotation_deg: float =
     th_edges = np.clip((np.arange(H + 1) - 0.5) * math.pi / (H - 1), 0.0, math.pi)
     band = (np.cos(th_edges[:-1]) - np.cos(th_edges[1:])) * (2.0 * math.pi / W)
     jj, ii = np.meshgrid(np.arange(W), np.arange(H))
-    u = Float(((jj + 0.5) / W).ravel().astype(np.float32))
-    v = Float((ii / (H - 1)).ravel().astype(np.float32))
-    w = Float(np.repeat(band, W).astype(np.float32))
+    u = from_numpy((jj + 0.5) / W)
+    v = from_numpy(ii / (H - 1))
+    w = from_numpy(np.repeat(band, W))
     d = map_to_world(uv_to_direction(u, v), rotation_deg)
     return d, w
 
@@ -224,7 +224,7 @@ def downsample(env: Equirect, factor: int) -> Equirect:
     dth = math.pi / (H2 - 1)
     th = np.clip(np.arange(H2)[:, None] * dth + sub[None, :] * dth, 0.0, math.pi).ravel()
     TH, U = np.meshgrid(th, u, indexing="ij")
-    d = uv_to_direction(Float(U.ravel().astype(np.float32)), Float((TH.ravel() / math.pi).astype(np.float32)))
+    d = uv_to_direction(from_numpy(U), from_numpy(TH / math.pi))
     L = radiance(Equirect(env.channels, env.width, env.height, 0.0), d)
     L = np.stack([np.asarray(L[c], np.float64) for c in range(3)], -1).reshape(H2, k, W2, k, 3)
     w = np.maximum(np.sin(th), 1e-12).reshape(H2, k)[:, :, None, None, None]

@@ -55,7 +55,7 @@ def _vec(v) -> Array3f:
     return Array3f(*[float(x) for x in v])
 
 
-def radiance_from_light(light, p, wo, base_color, roughness, metallic, n=None) -> Array3f:
+def radiance_from_light(light, p, wo, base_color, roughness, metallic, n=None, specular_lobe=True) -> Array3f:
     """Outgoing radiance towards ``wo`` at points ``p`` from one light.
 
     ``n``: the shading normal(s); None for the plane's +Z (the angle cases). With a normal, the
@@ -71,10 +71,10 @@ def radiance_from_light(light, p, wo, base_color, roughness, metallic, n=None) -
         beam = 0.75 * light.cutoff_angle if light.beam_width is None else light.beam_width
         I = I * spot_falloff(dr.dot(-l, axis), light.cutoff_angle, beam)
     if n is None:
-        f = brdf(l, wo, base_color, roughness, metallic)
+        f = brdf(l, wo, base_color, roughness, metallic, specular_lobe)
         return f * I * (dr.maximum(l.z, 0.0) / r2)
     from .importance_sampling import to_local
     n = Array3f(n)
     l_loc, wo_loc = to_local(l, n), to_local(Array3f(wo), n)
-    f = brdf(l_loc, wo_loc, base_color, roughness, metallic)
+    f = brdf(l_loc, wo_loc, base_color, roughness, metallic, specular_lobe)
     return dr.select(l.z > 0, f * I * (dr.maximum(l_loc.z, 0.0) / r2), 0.0)

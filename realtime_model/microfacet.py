@@ -128,12 +128,14 @@ def specular(wi, wo, base_color, roughness, metallic):
     return dr.select(valid, F * value, 0.0)
 
 
-def brdf(wi, wo, base_color, roughness, metallic):
+def brdf(wi, wo, base_color, roughness, metallic, specular_lobe=True):
     r"""The full model :math:`f(\omega_i,\omega_o)` (diffuse + specular), RGB, in 1/sr.
 
     Not multiplied by :math:`\cos\theta_i`. Zero unless both directions are
-    above the surface.
+    above the surface. ``specular_lobe`` False leaves the specular lobe out (a Lambertian material).
     """
     valid = (wi.z > 0) & (wo.z > 0)
     f_d = dr.select(valid, diffuse(base_color, metallic), 0.0)
+    if not specular_lobe:
+        return f_d
     return f_d + specular(wi, wo, base_color, roughness, metallic)

@@ -42,20 +42,60 @@ class Material:
     base_color: tuple
     roughness: float
     metallic: float
+    #: False: no specular lobe, a Lambertian material (glTF ``KHR_materials_specular`` with
+    #: ``specularFactor`` 0); it needs metallic 0.
+    specular: bool = True
+
+
+#: The stages of the shader, in order: the SH irradiance (projection per map, evaluation per pixel),
+#: the dual paraboloid (operator and mips per map, filtered importance sampling per pixel), the BRDF
+#: LUT (built once, looked up per pixel) and the punctual lights (per pixel only).
+STAGES = ("sh", "dual_paraboloid", "lut", "lights")
+#: The stages with a per-map (or, for the LUT, once per settings) precomputation.
+PRECOMPUTED_STAGES = ("sh", "dual_paraboloid", "lut")
+
+
+def material_stages(material: Material, lights=()) -> tuple:
+    """The stages that shading ``material`` needs (a subset of :data:`STAGES`, in its order).
+
+    The diffuse lobe (1 - m) c / pi needs the SH irradiance unless the material is a pure metal; the
+    specular lobe needs the dual paraboloid and the LUT unless the material has none
+    (``specular = False``); ``lights`` need the light code. A stage left out would add exactly zero."""
+    need = {"sh": float(material.metallic) < 1.0, "dual_paraboloid": bool(material.specular),
+            "lut": bool(material.specular), "lights": bool(lights)}
+    return tuple(k for k in STAGES if need[k])
+
+
+def stages_for(materials, lights=()) -> tuple:
+    """The union of :func:`material_stages` over ``materials`` (what one map's precomputation must serve)."""
+    got = set()
+    for m in materials:
+        got.update(material_stages(m, lights))
+    return tuple(k for k in STAGES if k in got)
 
 
 @dataclass
 class Precomputed:
-    """Everything the shader precomputes per environment map (and the LUT, once)."""
+    """Everything the shader precomputes per environment map (and the LUT, once).
+
+    ``stages``: the stages of :data:`PRECOMPUTED_STAGES` that were computed; the fields of the others
+    are None (``sh_coeffs``, ``irradiance_sh`` and ``irradiance_matrices`` for ``sh``; ``dp``; ``lut``)."""
 
     env: _envmap.Equirect
-    sh_coeffs: np.ndarray  # (order^2, 3) L_lm
-    irradiance_sh: np.ndarray  # (order^2, 3) E_lm = w_l A_l L_lm
+    sh_coeffs: np.ndarray | None  # (order^2, 3) L_lm
+    irradiance_sh: np.ndarray | None  # (order^2, 3) E_lm = w_l A_l L_lm
     irradiance_matrices: np.ndarray | None  # (3, 4, 4) for order 3, else None
-    dp: _dp.DualParaboloid
-    lut: np.ndarray
+    dp: _dp.DualParaboloid | None
+    lut: np.ndarray | None
     settings: RealtimeSettings
     seconds: dict = field(default_factory=dict)
+    stages: tuple = PRECOMPUTED_STAGES
+
+    def require(self, stage: str) -> None:
+        """Raise ValueError unless ``stage`` was precomputed."""
+        if stage not in self.stages:
+            raise ValueError(f"the shading needs the {stage!r} stage, which this precomputation left out "
+                             f"(it computed {', '.join(self.stages) or 'nothing'})")
 
 
 def build_lut(settings: RealtimeSettings) -> np.ndarray:
@@ -65,35 +105,49 @@ def build_lut(settings: RealtimeSettings) -> np.ndarray:
 
 
 def precompute(env: _envmap.Equirect, settings: RealtimeSettings = RealtimeSettings(),
-               lut: np.ndarray | None = None, operators=None) -> Precomputed:
+               lut: np.ndarray | None = None, operators=None, stages=PRECOMPUTED_STAGES) -> Precomputed:
     """SH projection (and the 4x4 matrices at order 3), dual-paraboloid mips, and (unless given) the LUT.
+
+    ``stages``: which of :data:`PRECOMPUTED_STAGES` to compute (:func:`stages_for` gives what a set of
+    materials needs); the others are left out, and their ``seconds`` are 0.
 
     Level 0 of the dual paraboloid is the precomputed resampling operator applied to the map
     (:mod:`realtime_model.dp_resampling`; :func:`realtime_model.dual_paraboloid.build` is its
     lookup-by-lookup reference). The operator is made once per map size and settings (kept in memory,
     and by ``operators``, a store with ``load(key)`` and ``save(op)``, if given); ``seconds`` has
     ``dp_operator_build``, 0 when it was not built here."""
+    unknown = set(stages) - set(PRECOMPUTED_STAGES)
+    if unknown:
+        raise ValueError(f"stages {sorted(unknown)}: allowed are {', '.join(PRECOMPUTED_STAGES)}")
     sh, dpset = settings.sh, settings.dp
+    seconds = dict.fromkeys(("sh", "dual_paraboloid", "dp_operator_build", "lut"), 0.0)
+    L_lm = E_lm = M = dp = None
     t0 = time.perf_counter()
-    L_lm = _sh.sh_project(_envmap.downsample_box(env, sh.downsample), sh.order)
-    E_lm = _sh.sh_convolve(L_lm, sh.window)
-    M = None
-    if sh.order == 3:
-        # RH01's matrix constants contain A_l; a window scales each band of L first
-        w = _sh.sh_window(3, sh.window)
-        M = _sh.irradiance_matrices(L_lm * np.array([w[l] for l, _ in _sh.sh_index(3)])[:, None])
-    t1 = time.perf_counter()
-    op, built = _dpr.operator_for(env.width, env.height, dpset.resolution, dpset.supersample, dpset.border,
-                                  env.rotation_deg, operators)
-    t_op = time.perf_counter()
-    dp = dual_paraboloid(env, op, dpset)
-    t2 = time.perf_counter()
-    if lut is None:
-        lut = build_lut(settings)
-    t3 = time.perf_counter()
-    return Precomputed(env, L_lm, E_lm, M, dp, lut, settings,
-                       {"sh": t1 - t0, "dual_paraboloid": t2 - t_op, "dp_operator_build": t_op - t1 if built else 0.0,
-                        "lut": t3 - t2})
+    if "sh" in stages:
+        L_lm = _sh.sh_project(_envmap.downsample_box(env, sh.downsample), sh.order)
+        E_lm = _sh.sh_convolve(L_lm, sh.window)
+        if sh.order == 3:
+            # RH01's matrix constants contain A_l; a window scales each band of L first
+            w = _sh.sh_window(3, sh.window)
+            M = _sh.irradiance_matrices(L_lm * np.array([w[l] for l, _ in _sh.sh_index(3)])[:, None])
+        seconds["sh"] = time.perf_counter() - t0
+    if "dual_paraboloid" in stages:
+        t1 = time.perf_counter()
+        op, built = _dpr.operator_for(env.width, env.height, dpset.resolution, dpset.supersample, dpset.border,
+                                      env.rotation_deg, operators)
+        t_op = time.perf_counter()
+        dp = dual_paraboloid(env, op, dpset)
+        seconds["dual_paraboloid"] = time.perf_counter() - t_op
+        seconds["dp_operator_build"] = t_op - t1 if built else 0.0
+    if "lut" in stages:
+        t2 = time.perf_counter()
+        if lut is None:
+            lut = build_lut(settings)
+        seconds["lut"] = time.perf_counter() - t2
+    else:
+        lut = None
+    return Precomputed(env, L_lm, E_lm, M, dp, lut, settings, seconds,
+                       tuple(k for k in PRECOMPUTED_STAGES if k in stages))
 
 
 def dual_paraboloid(env: _envmap.Equirect, op, dp_settings) -> _dp.DualParaboloid:
@@ -107,6 +161,7 @@ def dual_paraboloid(env: _envmap.Equirect, op, dp_settings) -> _dp.DualParaboloi
 
 def irradiance(pre: Precomputed, n) -> Array3f:
     """E(n) from the SH stage: RH01's matrix form at order 3, the convolved SH sum otherwise."""
+    pre.require("sh")
     if pre.irradiance_matrices is not None:
         return _sh.eval_irradiance_matrix(pre.irradiance_matrices, n)
     return _sh.eval_sh(pre.irradiance_sh, n)
@@ -118,17 +173,21 @@ def shade_plane_terms(pre: Precomputed, material: Material, wo, lights=(), p=Non
     :func:`shade_terms` on the plane's normal +Z with the material's uniform parameters.
     """
     return shade_terms(pre, None, wo, tuple(material.base_color), float(material.roughness),
-                       float(material.metallic), lights, p)
+                       float(material.metallic), lights, p, material.specular)
 
 
-def shade_terms(pre: Precomputed, n, wo, base_color, roughness, metallic, lights=(), p=None) -> dict:
+def shade_terms(pre: Precomputed, n, wo, base_color, roughness, metallic, lights=(), p=None,
+                specular_lobe=True) -> dict:
     """The shader at general shading points: per-lane normal ``n``, view ``wo``, material parameters.
 
     ``base_color`` (Array3f), ``roughness`` and ``metallic`` (Float) may vary per lane (textured decor);
     ``n`` is the shading normal (a normal map's), or None for the plane's +Z (the lights then take the
     plane's own frame, :func:`realtime_model.lights.radiance_from_light`); ``p`` the world positions (for
-    the lights). Returns ``diffuse``, ``specular``, ``lights`` (Array3f), zero where the view is below
-    the shading normal.
+    the lights); ``specular_lobe`` False for a Lambertian material. Returns ``diffuse``, ``specular``,
+    ``lights`` (Array3f), zero where the view is below the shading normal.
+
+    Only the stages the material needs run (:func:`material_stages`): no SH for a uniform pure metal
+    (``metallic`` the number 1), no dual paraboloid or LUT without a specular lobe; their terms are 0.
     """
     s = pre.settings
     plane = n is None
@@ -138,18 +197,23 @@ def shade_terms(pre: Precomputed, n, wo, base_color, roughness, metallic, lights
     # uniform parameters are opaque kernel inputs (one kernel for every material), per-lane ones Floats
     c = Array3f(opaque(base_color))
     r, m = Float(opaque(roughness)), Float(opaque(metallic))
-    NoV = dr.maximum(dr.dot(n, wo), 1e-4)
-    L_d = diffuse(c, m) * irradiance(pre, n)
-    R = _is.reflect(wo, n)
-    sp = s.specular
-    pre_L = _ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula)
-    A, B = _ss.lut_lookup(pre.lut, NoV, r, s.lut.filter)
-    L_s = pre_L * (base_color_to_F0(c, m) * A + B)
+    pure_metal = not dr.is_array_v(metallic) and float(metallic) >= 1.0
+    L_d = dr.zeros(Array3f, width) if pure_metal else diffuse(c, m) * irradiance(pre, n)
+    L_s = dr.zeros(Array3f, width)
+    if specular_lobe:
+        pre.require("dual_paraboloid")
+        pre.require("lut")
+        NoV = dr.maximum(dr.dot(n, wo), 1e-4)
+        R = _is.reflect(wo, n)
+        sp = s.specular
+        pre_L = _ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula)
+        A, B = _ss.lut_lookup(pre.lut, NoV, r, s.lut.filter)
+        L_s = pre_L * (base_color_to_F0(c, m) * A + B)
     L_l = dr.zeros(Array3f, width)
     if lights:
         p = Array3f(0.0, 0.0, 0.0) if p is None else Array3f(p)
         for light in lights:
-            L_l = L_l + _lights.radiance_from_light(light, p, wo, c, r, m, None if plane else n)
+            L_l = L_l + _lights.radiance_from_light(light, p, wo, c, r, m, None if plane else n, specular_lobe)
     above = dr.dot(wo, n) > 0
     return {"diffuse": dr.select(above, L_d, 0.0), "specular": dr.select(above, L_s, 0.0),
             "lights": dr.select(above, L_l, 0.0)}

@@ -41,7 +41,7 @@ import math
 import numpy as np
 
 from . import envmap as _envmap
-from ._dr import Array3f, ArrayXf, Float, Float64, UInt32, dr, opaque
+from ._dr import Array3f, ArrayXf, Float, Float64, UInt32, dr, from_numpy, opaque
 
 #: Number of SH bands of the seed pipeline (l = 0, 1, 2).
 SH_ORDER = 3
@@ -185,7 +185,7 @@ def _sh_tables(width: int, height: int, rotation_deg: float, order: int):
         c, s = math.cos(math.radians(rotation_deg)), math.sin(math.radians(rotation_deg))
         az = np.arctan2(s * np.sin(phi) + c * np.cos(phi), c * np.sin(phi) - s * np.cos(phi))
         cols = [Float(f(m * az).astype(np.float32)) for m in range(1, order) for f in (np.cos, np.sin)]
-        _SH_TABLES[key] = (Float(rows.astype(np.float32).ravel()), cols)
+        _SH_TABLES[key] = (from_numpy(rows), cols)
     return _SH_TABLES[key]
 
 

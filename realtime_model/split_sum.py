@@ -42,7 +42,7 @@ import numpy as np
 from . import dual_paraboloid as _dp
 from . import importance_sampling as _is
 from . import microfacet as _mf
-from ._dr import Array3f, Float, UInt32, dr, opaque
+from ._dr import Array3f, Float, UInt32, dr, from_numpy, opaque
 from .microfacet import G1, G_separable, Lambda, roughness_to_alpha
 from .settings import LUT_G_TERMS  # the G terms the LUT can be built with
 
@@ -207,8 +207,8 @@ def quantize_lut(lut: np.ndarray, precision: str = "float32") -> np.ndarray:
 def lut_lookup(lut: np.ndarray, NoV, roughness, filter: str = "bilinear"):
     """(A, B) at ``NoV`` and ``roughness``: bilinear (or nearest) over texel centres, clamp to edge."""
     S = lut.shape[0]
-    A_tab = Float(np.ascontiguousarray(lut[..., 0]).ravel())
-    B_tab = Float(np.ascontiguousarray(lut[..., 1]).ravel())
+    A_tab = from_numpy(lut[..., 0])
+    B_tab = from_numpy(lut[..., 1])
     x = dr.clip(Float(NoV) * S - 0.5, 0.0, S - 1.0)
     y = dr.clip(Float(roughness) * S - 0.5, 0.0, S - 1.0)
     if filter == "nearest":

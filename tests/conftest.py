@@ -51,18 +51,22 @@ def _private_gt_cache(tmp_path_factory, monkeypatch):
 
 OAK = ("oak", (0.45, 0.30, 0.18), 0.45, 0.0)
 STEEL = ("steel", (0.688, 0.649, 0.687), 0.35, 1.0)
+PLASTER = ("plaster", (0.80, 0.78, 0.72), 1.0, 0.0, "specular = false\n")  # Lambertian
 
 
 def _suite_toml(env="studio", name="t", spp=16, gt_pixels=8, materials=(OAK,), theta=(0,), phi=(0,), top="",
                 env_extra="", extra="", env_name=None):
     """The text of a small suite: one env map (a project map name, or a path), the given materials and sweep.
 
+    A material is ``(name, base_color, roughness, metallic)``, optionally with a fifth item: more lines of
+    its table (``"specular = false\\n"``).
+
     ``top`` goes before the tables (ladder = false, physical = false, ...), ``env_extra`` into the
     [[envmaps]] table, ``extra`` at the end ([images], [[decors]], ...).
     """
     file = env if "/" in str(env) else ENVMAPS / f"{env}.exr"
     mats = "".join(f'[[materials]]\nname = "{n}"\nbase_color = [{c[0]}, {c[1]}, {c[2]}]\nroughness = {r}\n'
-                   f"metallic = {m}\n" for n, c, r, m in materials)
+                   f"metallic = {m}\n{''.join(more)}" for n, c, r, m, *more in materials)
     return (f'name = "{name}"\nspp = {spp}\ngt_pixels = {gt_pixels}\n{top}\n[[envmaps]]\n'
             f'name = "{env_name or Path(str(file)).stem}"\nfile = "{file}"\n{env_extra}\n{mats}'
             f"[sweep]\ntheta_deg = {list(theta)}\nphi_deg = {list(phi)}\n{extra}")

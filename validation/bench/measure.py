@@ -46,7 +46,7 @@ from realtime_model import dual_paraboloid as _dp
 from realtime_model import envmap as _envmap
 from realtime_model import pipeline as _pipe
 from realtime_model import sh_irradiance as _sh
-from realtime_model._dr import Array3f, ArrayXf, Float, UInt32, dr
+from realtime_model._dr import Array3f, ArrayXf, Float, UInt32, dr, from_numpy
 
 from ..io.errors import InputError, shown
 from ..records.bench import BENCH_SCHEMA, SEED_FORWARD_4K_MS, SEED_SIZES, SEED_TABLE_1, STAGES
@@ -160,7 +160,7 @@ def floor_ms(rgb: np.ndarray, repeats: int) -> dict:
     registers, then one reduction of the lanes (no intermediate array). The floor is the faster one.
     """
     H, W = rgb.shape[:2]
-    chans = tuple(Float(np.ascontiguousarray(rgb[..., c]).ravel()) for c in range(3))
+    chans = tuple(from_numpy(rgb[..., c]) for c in range(3))
     dr.eval(*chans)
     P = next(p for p in (8, 4, 2, 1) if (W * H) % p == 0)
 
@@ -204,8 +204,7 @@ def forward_ms_per_mpx(rgb: np.ndarray, settings, samples_list, repeats: int, pi
     z = 0.05 + 0.95 * rng.random(pixels)
     ph = 2 * math.pi * rng.random(pixels)
     r = np.sqrt(1 - z * z)
-    wo = Array3f(Float((r * np.cos(ph)).astype(np.float32)), Float((r * np.sin(ph)).astype(np.float32)),
-                 Float(z.astype(np.float32)))
+    wo = Array3f(from_numpy(r * np.cos(ph)), from_numpy(r * np.sin(ph)), from_numpy(z))
     mat = _pipe.Material("bench", (0.45, 0.30, 0.18), 0.45, 0.0)
     out = {}
     for n in samples_list:

@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from realtime_model import envmap as _envmap
+from realtime_model import pipeline as _pipe
 from realtime_model.pipeline import view_direction
 from realtime_model.tone_mapping import key_exposure, luminance
 
@@ -34,7 +35,7 @@ from ..reference.fresnel import grazing_fresnel_table
 from ..reference.lights import footprint_light_stats
 from ..reference.monte_carlo import EnvSampler
 from ..reference.quadrature import exact_irradiance_up
-from .harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx
+from .harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx, stage_costs
 from .operators import store_beside
 from .image import envmap_thumbnail_png
 from .views import light_json
@@ -50,9 +51,19 @@ GRAZING_THETAS = (80.0, 85.0, 89.0, 89.9)
 def gt_request(suite: Suite, case: Case, seed: int, spp: int | None = None, bsdf: dict | None = None) -> AngleRender:
     """The GT render of ``case`` (the model's ``decor_ggx`` unless ``bsdf``), at the suite's spp unless ``spp``."""
     m, env = case.material, case.envmap
-    return AngleRender(str(env.file), env.rotation_deg, bsdf or decor_bsdf_dict(m.base_color, m.roughness, m.metallic),
+    bsdf = bsdf or decor_bsdf_dict(m.base_color, m.roughness, m.metallic, m.specular)
+    return AngleRender(str(env.file), env.rotation_deg, bsdf,
                        case.theta_deg, case.phi_deg, int(spp or suite.spp), suite.gt_pixels, int(seed),
                        tuple(env.lights), env.clamp_bad_pixels)
+
+
+def precompute_stages(suite: Suite) -> tuple:
+    """The precomputed stages a suite's env maps need: all of them when it has image cases (textured
+    decors), else those its materials need (:func:`realtime_model.pipeline.stages_for`)."""
+    if suite.images is not None:
+        return _pipe.PRECOMPUTED_STAGES
+    need = _pipe.stages_for(suite.materials)
+    return tuple(k for k in _pipe.PRECOMPUTED_STAGES if k in need)
 
 
 def _channels(env) -> np.ndarray:
@@ -66,7 +77,7 @@ class AngleCases:
     def __init__(self, suite: Suite, gt_cache=None):
         self.suite = suite
         self.gt_cache = gt_cache
-        self.harness = RealtimeHarness(suite.settings, store_beside(gt_cache))
+        self.harness = RealtimeHarness(suite.settings, store_beside(gt_cache), precompute_stages(suite))
         self.envmaps: list = []
         self._exact_E: dict = {}
         self._display_k: dict = {}
@@ -91,12 +102,13 @@ class AngleCases:
         pre = self.harness.precomputed(env)
         if env.name not in self._exact_E:
             self._exact_E[env.name] = exact_irradiance_up(pre.env)
-            self._samplers = {env.name: EnvSampler.build(pre.env)} if self.suite.exact else {}
+            specular = any(m.specular for m in self.suite.materials)
+            self._samplers = {env.name: EnvSampler.build(pre.env)} if self.suite.exact and specular else {}
             ldr = dataclasses.asdict(self.harness.ldr_precomputed(env)[1]) if self.with_ldr else None
             self.envmaps.append(EnvmapRecord(
                 env.name, str(env.file), env.rotation_deg, pre.env.width, pre.env.height, pre.seconds,
                 self.display_exposure(env), base64.b64encode(envmap_thumbnail_png(_channels(pre.env))).decode(),
-                ldr, tuple(light_json(light) for light in env.lights)).to_json())
+                ldr, tuple(light_json(light) for light in env.lights), pre.stages).to_json())
         return pre
 
     def record(self, case: Case) -> dict:
@@ -125,16 +137,26 @@ class AngleCases:
         if ladder is not None:
             err["marginal"] = marginal([st.to_json() for st in ladder])
         suspect = exact is not None and is_suspect(exact.z, (exact.confirm or {}).get("z"))
-        return CaseRecord(m.name, MaterialParams(tuple(m.base_color), m.roughness, m.metallic), env.name,
+        return CaseRecord(m.name, MaterialParams(tuple(m.base_color), m.roughness, m.metallic, m.specular), env.name,
                           case.theta_deg, case.phi_deg, GTRecord.of(gt, cached), rt,
                           {"diffuse_rgb": diffuse_exact}, err, physical, ladder, exact, suspect,
-                          self.footprint(case, gt) if env.lights else None)
+                          self.footprint(case, gt) if env.lights else None, self.stages(case))
+
+    def stages(self, case: Case) -> dict:
+        """What the case ran (``stages`` of its record): the real-time model's stages
+        (:func:`realtime_model.pipeline.material_stages`, and ``ldr`` where the LDR capture was scored) and
+        the BSDF its GT was rendered with."""
+        m = case.material
+        model = list(_pipe.material_stages(m, case.envmap.lights))
+        if self.with_ldr:
+            model.append("ldr")
+        return {"model": model, "gt_bsdf": decor_bsdf_dict(m.base_color, m.roughness, m.metallic, m.specular)["type"]}
 
     def exact(self, case: Case, gt, diffuse_exact, seed: int):
         """The case's exact reference (:func:`~validation.cases.ladder.exact_reference`), with an
         independent GT (:meth:`confirmation`) when its z is an outlier."""
         env = case.envmap
-        ex = exact_reference(self._samplers[env.name], case.material, case.theta_deg, case.phi_deg, gt,
+        ex = exact_reference(self._samplers.get(env.name), case.material, case.theta_deg, case.phi_deg, gt,
                              diffuse_exact, env.lights, seed)
         confirm = self.confirmation(case, diffuse_exact) if ex.z is not None and abs(ex.z) > Z_RESOLVED else None
         return ex if confirm is None else dataclasses.replace(ex, confirm=confirm)
@@ -147,7 +169,7 @@ class AngleCases:
         m = case.material
         wo = view_direction(case.theta_deg, case.phi_deg)
         st = footprint_light_stats(case.envmap.lights, wo, m.base_color, m.roughness, m.metallic,
-                                   PATCH_HALF_SIZE, case.phi_deg)
+                                   PATCH_HALF_SIZE, case.phi_deg, specular_lobe=m.specular)
         return {"half_size_m": PATCH_HALF_SIZE, "light_bias": float(luminance(st["mean"] - st["centre"])),
                 "light_spread": st["spread_luminance"],
                 "ok": bool(st["spread_luminance"] <= FOOTPRINT_TOLERANCE * gt.stderr_luminance)}
@@ -204,11 +226,18 @@ class AngleCases:
         env = case.envmap
         seed = case_seed("confirm", *self.suite.seed_key(*case.key))
         g, _ = render_cached(self.gt_cache, gt_request(self.suite, case, seed, spp=CONFIRM_SPP_FACTOR * self.suite.spp))
-        ex = exact_reference(self._samplers[env.name], case.material, case.theta_deg, case.phi_deg, g, diffuse_exact,
-                             env.lights, seed, max_pairs=CONFIRM_SPP_FACTOR * MC_MAX_PAIRS)
+        ex = exact_reference(self._samplers.get(env.name), case.material, case.theta_deg, case.phi_deg, g,
+                             diffuse_exact, env.lights, seed, max_pairs=CONFIRM_SPP_FACTOR * MC_MAX_PAIRS)
         return {"seed": seed, "spp": int(g.spp), "gt_luminance": g.luminance, "gt_stderr_luminance": g.stderr_luminance,
                 "exact_luminance": float(luminance(ex.rgb)), "exact_stderr_luminance": float(luminance(ex.stderr)),
                 "pairs": ex.pairs, "z": ex.z}
+
+    def stage_costs(self) -> dict:
+        """What each stage the suite runs costs (:func:`validation.cases.harness.stage_costs`), measured on its
+        first env map with lights (its last one if none has lights)."""
+        envs = self.suite.envmaps
+        env = next((e for e in envs if e.lights), envs[-1])
+        return stage_costs(self.harness.precomputed(env), env.lights)
 
     def cost(self, case: Case) -> dict:
         """The measured cost of the real-time model on a case's env map: precompute and shading 1 Mpx (ms)."""

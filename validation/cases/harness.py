@@ -11,8 +11,10 @@ import numpy as np
 
 from realtime_model import envmap as _envmap
 from realtime_model import inverse_tone_mapping as _itm
+from realtime_model import lights as _lights
 from realtime_model import pipeline as _pipe
-from realtime_model._dr import Array3f, dr, opaque
+from realtime_model import split_sum as _ss
+from realtime_model._dr import Array3f, Float, dr, from_numpy, opaque
 
 from ..io.exr import read_envmap
 from ..records.angle import RTRecord
@@ -27,7 +29,7 @@ def _timing_views(n: int, seed: int = 0) -> Array3f:
     u1, u2 = rng.random(n), rng.random(n)
     z = 0.05 + 0.95 * u1
     r = np.sqrt(1 - z * z)
-    return Array3f(*(a.astype(np.float32) for a in (r * np.cos(2 * math.pi * u2), r * np.sin(2 * math.pi * u2), z)))
+    return Array3f(*(from_numpy(a) for a in (r * np.cos(2 * math.pi * u2), r * np.sin(2 * math.pi * u2), z)))
 
 
 def shading_ms_per_mpx(pre, material) -> float:
@@ -48,18 +50,70 @@ def precompute_ms(pre) -> float:
     Repeats the precomputation of ``pre`` on its own map and settings so that, as for
     :func:`shading_ms_per_mpx`, JIT compilation of first calls is not counted.
     """
-    again = _pipe.precompute(pre.env, pre.settings, pre.lut)
+    again = _pipe.precompute(pre.env, pre.settings, pre.lut, stages=pre.stages)
     return 1000.0 * (again.seconds["sh"] + again.seconds["dual_paraboloid"])
+
+
+def _ms_per_mpx(fn) -> float:
+    """Milliseconds per million pixels of ``fn()`` (an array over :data:`TIMING_PIXELS` lanes), warm."""
+    for _ in range(2):  # the first call compiles
+        t0 = time.perf_counter()
+        dr.eval(fn())
+        dr.sync_thread()
+        dt = time.perf_counter() - t0
+    return dt * 1000.0 * (1_000_000 / TIMING_PIXELS)
+
+
+#: The material parameters the per-stage costs are timed with (opaque inputs: the kernels do not depend on them).
+STAGE_TIMING_MATERIAL = ((0.45, 0.30, 0.18), 0.45, 0.0)
+
+
+def stage_costs(pre, lights=()) -> dict:
+    """What each stage of :data:`realtime_model.pipeline.STAGES` that ``pre`` serves costs, measured warm:
+    ``precompute_ms`` (per frame for ``sh`` and ``dual_paraboloid``; the LUT's is once per settings, and
+    the lights have none) and ``shade_ms_per_mpx``, the stage's own part of the forward pass over a
+    million random views (the views doubling as normals, as a normal-mapped decor has them)."""
+    views = _timing_views(TIMING_PIXELS)
+    c, r, m = STAGE_TIMING_MATERIAL
+    s = pre.settings
+    again = _pipe.precompute(pre.env, s, None, stages=pre.stages)
+    again = _pipe.precompute(pre.env, s, None, stages=pre.stages)  # the first call compiles
+    out = {}
+    if "sh" in pre.stages:
+        out["sh"] = {"precompute_ms": 1000.0 * again.seconds["sh"],
+                     "shade_ms_per_mpx": _ms_per_mpx(lambda: _pipe.irradiance(pre, views))}
+    if "dual_paraboloid" in pre.stages:
+        sp = s.specular
+        out["dual_paraboloid"] = {
+            "precompute_ms": 1000.0 * again.seconds["dual_paraboloid"],
+            "shade_ms_per_mpx": _ms_per_mpx(lambda: _ss.prefiltered_radiance(
+                pre.dp, views, Float(opaque(r)), sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula))}
+    if "lut" in pre.stages:
+        out["lut"] = {"precompute_ms": 1000.0 * again.seconds["lut"], "per": "settings",
+                      "shade_ms_per_mpx": _ms_per_mpx(lambda: _ss.lut_lookup(pre.lut, views.z, Float(opaque(r)),
+                                                                            s.lut.filter)[0])}
+    if lights:
+        p0 = Array3f(0.0, 0.0, 0.0)
+        cc, rr, mm = Array3f(opaque(c)), Float(opaque(r)), Float(opaque(m))
+        out["lights"] = {"precompute_ms": 0.0, "shade_ms_per_mpx": _ms_per_mpx(
+            lambda: sum((_lights.radiance_from_light(light, p0, views, cc, rr, mm) for light in lights),
+                        dr.zeros(Array3f, TIMING_PIXELS)))}
+    for v in out.values():
+        v.setdefault("per", "frame")
+    return out
 
 
 class RealtimeHarness:
     """Caches the per-map precomputation of the real-time model across cases."""
 
-    def __init__(self, settings: _pipe.RealtimeSettings, operators=None):
+    def __init__(self, settings: _pipe.RealtimeSettings, operators=None, stages=_pipe.PRECOMPUTED_STAGES):
         """``operators``: where the dual paraboloid's resampling operators are kept between runs
-        (:class:`validation.cases.operators.OperatorStore`), or None (in memory only)."""
+        (:class:`validation.cases.operators.OperatorStore`), or None (in memory only); ``stages``: the
+        precomputed stages the cases need (:func:`realtime_model.pipeline.stages_for`), the others are
+        left out."""
         self.settings = settings
         self.operators = operators
+        self.stages = tuple(k for k in _pipe.PRECOMPUTED_STAGES if k in stages)
         self._lut = None
         self._pre: dict = {}
         self._ldr: dict = {}
@@ -70,7 +124,7 @@ class RealtimeHarness:
         if key not in self._pre:
             rgb = read_envmap(env_spec.file, env_spec.clamp_bad_pixels)
             env = _envmap.Equirect.from_array(rgb, env_spec.rotation_deg)
-            pre = _pipe.precompute(env, self.settings, self._lut, self.operators)
+            pre = _pipe.precompute(env, self.settings, self._lut, self.operators, self.stages)
             self._lut = pre.lut
             self._pre = {key: pre}  # keep one map in memory at a time
         return self._pre[key]
@@ -87,7 +141,7 @@ class RealtimeHarness:
             ld = self.settings.ldr
             env, stats = _itm.ldr_round_trip(hdr.env, ld.exposure_ev, ld.bits, ld.itmo, ld.boost, ld.exponent,
                                              ld.base)
-            self._ldr = {key: (_pipe.precompute(env, self.settings, self._lut, self.operators), stats)}
+            self._ldr = {key: (_pipe.precompute(env, self.settings, self._lut, self.operators, self.stages), stats)}
         return self._ldr[key]
 
     def shade(self, pre: _pipe.Precomputed, material: _pipe.Material, theta_deg: float, phi_deg: float,

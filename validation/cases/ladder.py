@@ -21,7 +21,9 @@ step            value (RGB radiance towards the viewer)
 ``rel_error`` of a step is (Y_step - Y_gt)/Y_gt of Rec.709 luminance; the *marginal* error of a
 step is its rel_error minus that of the step before it (:func:`validation.analysis.ladder.marginal`);
 the steps' names are :data:`validation.records.vocabulary.LADDER_STEPS`. Steps a case does not need are left out:
-``sh_diffuse`` for a pure metal (no diffuse lobe).
+``sh_diffuse`` for a pure metal (no diffuse lobe); ``dp_filtered``, ``split_sum`` and ``lut_storage`` for a
+Lambertian material (no specular lobe: its real-time value is the ``sh_diffuse`` step's, and its exact
+reference needs no Monte Carlo).
 """
 from __future__ import annotations
 
@@ -57,6 +59,8 @@ def exact_specular(sampler: EnvSampler, wo, material: _pipe.Material, gt_stderr_
     A first estimate with :data:`MC_MIN_PAIRS` pairs gives the noise per pair; if it is not enough,
     one more estimate is made with the pairs it says are needed (a multiple of :data:`MC_MIN_PAIRS`, at
     most ``max_pairs``), with its own random numbers."""
+    if not material.specular:
+        return np.zeros(3), np.zeros(3), 0
     pairs = MC_MIN_PAIRS
     mean, se = specular_mc(sampler, wo, material.base_color, material.roughness, material.metallic, pairs, seed)
     target = MC_NOISE_FRACTION * gt_stderr_luminance
@@ -84,7 +88,8 @@ def exact_reference(sampler: EnvSampler, material: _pipe.Material, theta_deg: fl
     wo = _pipe.view_direction(theta_deg, phi_deg)
     spec, spec_se, pairs = exact_specular(sampler, wo, material, gt.stderr_luminance, seed, max_pairs)
     rgb = (np.asarray(diffuse_exact, float) + spec
-           + lights_radiance_float64(lights, wo, material.base_color, material.roughness, material.metallic))
+           + lights_radiance_float64(lights, wo, material.base_color, material.roughness, material.metallic,
+                                     specular_lobe=material.specular))
     # luminance of the channel errors: an upper bound of the luminance's error (triangle inequality)
     se = float(np.hypot(float(luminance(spec_se)), gt.stderr_luminance))
     # a noiseless GT (every pixel equal, e.g. 0 when its sampler never finds the light) is still compared:
@@ -111,18 +116,18 @@ def ladder_steps(pre: _pipe.Precomputed, material: _pipe.Material, theta_deg: fl
     # punctual lights are analytic in the model, the same in every step after the exact one
     rt_diffuse = np.asarray(rt.diffuse, float) + np.asarray(rt.lights, float)
     spec_exact = np.asarray(exact.specular, float)
-    sp = s.specular
-    fis = _rgb(_ss.specular_filtered_is(pre.dp, wo_d, material.base_color, r, m, sp.samples, sp.lod_bias,
-                                        sp.sequence, sp.lod_formula))
-    R = opaque((-float(wo[0]), -float(wo[1]), float(wo[2])))
-    first = _rgb(_ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula))
-    F0 = base_color_to_F0(c, m)
-    albedo = specular_albedo_quadrature(float(wo[2]), r, F0)
     values = [("gt", np.asarray(gt.rgb, float)), ("exact", np.asarray(exact.rgb, float))]
     if m < 1.0:
         values.append(("sh_diffuse", rt_diffuse + spec_exact))
-    values += [("dp_filtered", rt_diffuse + fis), ("split_sum", rt_diffuse + first * albedo),
-               ("lut_storage", np.asarray(rt.rgb, float))]
+    if material.specular:
+        sp = s.specular
+        fis = _rgb(_ss.specular_filtered_is(pre.dp, wo_d, material.base_color, r, m, sp.samples, sp.lod_bias,
+                                            sp.sequence, sp.lod_formula))
+        R = opaque((-float(wo[0]), -float(wo[1]), float(wo[2])))
+        first = _rgb(_ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula))
+        albedo = specular_albedo_quadrature(float(wo[2]), r, base_color_to_F0(c, m))
+        values += [("dp_filtered", rt_diffuse + fis), ("split_sum", rt_diffuse + first * albedo),
+                   ("lut_storage", np.asarray(rt.rgb, float))]
     if rt_ldr is not None:
         values.append(("ldr_capture", np.asarray(rt_ldr.rgb, float)))
     y_gt = float(gt.luminance)

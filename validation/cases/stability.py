@@ -34,7 +34,7 @@ from realtime_model import importance_sampling as _is
 from realtime_model import pipeline as _pipe
 from realtime_model import sh_irradiance as _sh
 from realtime_model import split_sum as _ss
-from realtime_model._dr import Array3f, Float
+from realtime_model._dr import Array3f, Float, from_numpy, vec3_from_numpy
 from realtime_model.lights import SpotLight
 
 from ..reference.quadrature import sh_float64, specular_albedo_quadrature
@@ -110,11 +110,10 @@ def check_furnace(tol: float = 2e-3) -> list:
     pre = _pipe.precompute(_envmap.Equirect.from_array(np.full((64, 128, 3), L, np.float32)), settings)
     n = np.array([[0, 0, 1], [0.6, 0, 0.8], [0, -0.8, 0.6]], float)
     wo = np.array([[0, 0, 1], [0.6, 0, 0.8], [0, -0.6, 0.8]], float)
-    A3 = lambda a: Array3f(*[Float(a[:, k].astype(np.float32)) for k in range(3)])  # noqa: E731
-    t = _pipe.shade_terms(pre, A3(n), A3(wo), Array3f(1.0, 1.0, 1.0), 0.5, 0.0)
+    t = _pipe.shade_terms(pre, vec3_from_numpy(n), vec3_from_numpy(wo), Array3f(1.0, 1.0, 1.0), 0.5, 0.0)
     d = np.asarray(t["diffuse"], np.float64)
     err_d = float(np.abs(d / L - 1).max())
-    t = _pipe.shade_terms(pre, A3(n), A3(wo), Array3f(1.0, 1.0, 1.0), 0.5, 1.0)
+    t = _pipe.shade_terms(pre, vec3_from_numpy(n), vec3_from_numpy(wo), Array3f(1.0, 1.0, 1.0), 0.5, 1.0)
     A, B = _ss.lut_lookup(pre.lut, Float(1.0), Float(0.5))
     want = L * (float(np.asarray(A)[0]) + float(np.asarray(B)[0]))
     s = np.asarray(t["specular"], np.float64)
@@ -187,9 +186,9 @@ def check_dp_seam() -> Check:
     dp = _dp.build(env, R, None, 2, True)
     a = np.linspace(0, 2 * math.pi, 360, endpoint=False)
     eps = 1e-4
-    ca, sa = Float(np.cos(a).astype(np.float32)), Float(np.sin(a).astype(np.float32))
-    up = Array3f(ca, sa, Float(np.full(360, eps, np.float32)))
-    dn = Array3f(ca, sa, Float(np.full(360, -eps, np.float32)))
+    ca, sa = from_numpy(np.cos(a)), from_numpy(np.sin(a))
+    up = Array3f(ca, sa, from_numpy(np.full(360, eps)))
+    dn = Array3f(ca, sa, from_numpy(np.full(360, -eps)))
     worst, at = 0.0, 0
     for lod in range(0, 5):
         u = np.asarray(_dp.lookup(dp, up, float(lod))[0], np.float64)
@@ -227,8 +226,8 @@ def check_gt_plugin_finite() -> Check:
                         si.wi = mi.Vector3f(math.sin(math.radians(th)), 0.0, math.cos(math.radians(th)))
                         si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
                         ctx = mi.BSDFContext()
-                        bs, w = b.sample(ctx, si, mi.Float(rng.random(n).astype(np.float32)),
-                                         mi.Point2f(*[mi.Float(rng.random(n).astype(np.float32)) for _ in range(2)]))
+                        bs, w = b.sample(ctx, si, from_numpy(rng.random(n), mi.Float),
+                                         mi.Point2f(*[from_numpy(rng.random(n), mi.Float) for _ in range(2)]))
                         e, p = b.eval_pdf(ctx, si, bs.wo)
                         vals = np.concatenate([np.asarray(w, np.float64).ravel(), np.asarray(e, np.float64).ravel(),
                                                np.asarray(p, np.float64).ravel(), np.asarray(bs.pdf, np.float64)])

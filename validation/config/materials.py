@@ -11,7 +11,7 @@ from pathlib import Path
 from realtime_model.pipeline import Material
 
 from .bounds import ETA_RANGE, K_RANGE
-from .checks import check_name, number, required, rgb, shown, string, tables, unknown_keys, vec3
+from .checks import boolean, check_name, number, required, rgb, shown, string, tables, unknown_keys, vec3
 from .specs import PhysicalSpec, SuiteError
 
 
@@ -28,12 +28,22 @@ def load_materials(items, f) -> tuple:
     """``[[materials]]`` (required, non-empty): ``(materials, ((name, PhysicalSpec or None), ...))``."""
     mats, specs = [], []
     for k, m in tables(items, f, "materials", non_empty=True):
-        unknown_keys(m, {"name", "base_color", "roughness", "metallic", "physical"}, f, k)
+        unknown_keys(m, {"name", "base_color", "roughness", "metallic", "specular", "physical"}, f, k)
         required(m, ("name", "base_color", "roughness", "metallic"), f, k)
         bc = rgb(m["base_color"], f, k + "base_color")
         mats.append(Material(check_name(m["name"], f, k + "name"), bc,
                              float(number(m["roughness"], f, k + "roughness", 0.0, 1.0)),
-                             float(number(m["metallic"], f, k + "metallic", 0.0, 1.0))))
+                             float(number(m["metallic"], f, k + "metallic", 0.0, 1.0)),
+                             boolean(m.get("specular", True), f, k + "specular")))
+        if not mats[-1].specular:
+            if mats[-1].metallic != 0.0:
+                raise SuiteError(f"{f}: {k}specular = false: a material without a specular lobe is Lambertian, "
+                                 f"so metallic must be 0 (got {mats[-1].metallic:g})")
+            if m.get("physical") is not None:
+                raise SuiteError(f"{f}: {k}physical: a Lambertian material (specular = false) is its own physical "
+                                 f"counterpart (Mitsuba's diffuse BSDF); leave physical out")
+            specs.append((mats[-1].name, None))
+            continue
         specs.append((mats[-1].name, load_physical(m.get("physical"), mats[-1].metallic, f, k + "physical")))
     return mats, tuple(specs)
 

@@ -45,6 +45,8 @@ import math
 
 import numpy as np
 
+from realtime_model._dr import from_numpy
+
 from ..config import PhysicalSpec
 from .plugins import load
 
@@ -92,8 +94,7 @@ def plastic_diffuse_gain(roughness: float, ior: float = 1.5, n: int = 1024) -> f
         si.sh_frame = mi.Frame3f(mi.Vector3f(0.0, 0.0, 1.0))
         ct = (np.arange(n) + 0.5) / n
         st = np.sqrt(1.0 - ct * ct)
-        wo = mi.Vector3f(mi.Float(st.astype(np.float32)), mi.Float(np.zeros(n, np.float32)),
-                         mi.Float(ct.astype(np.float32)))
+        wo = mi.Vector3f(from_numpy(st, mi.Float), from_numpy(np.zeros(n), mi.Float), from_numpy(ct, mi.Float))
         v = np.asarray(b.eval(mi.BSDFContext(), si, wo), np.float64)  # f cos, (3, n)
         _GAINS[key] = float(v[1].sum() * (2.0 * math.pi / n))
     return _GAINS[key]

@@ -85,8 +85,13 @@ def envmap_dict(path: str, rotation_deg: float = 0.0, clamp_bad_pixels: bool = F
             "to_world": T().rotate([0, 0, 1], rotation_deg) @ T().rotate([1, 0, 0], 90)}
 
 
-def decor_bsdf_dict(base_color, roughness, metallic) -> dict:
-    """The model's material as a ``decor_ggx`` BSDF dict."""
+def decor_bsdf_dict(base_color, roughness, metallic, specular_lobe: bool = True) -> dict:
+    """The model's material as a ``decor_ggx`` BSDF dict; a Lambertian one (no ``specular_lobe``) as Mitsuba's
+    built-in ``diffuse``, which is the same BRDF c / pi exactly, and cheaper to sample and evaluate."""
+    if not specular_lobe:
+        if metallic != 0.0:
+            raise ValueError(f"a material without a specular lobe is Lambertian: metallic must be 0, got {metallic}")
+        return {"type": "diffuse", "reflectance": {"type": "rgb", "value": [float(c) for c in base_color]}}
     return {"type": "decor_ggx", "base_color": {"type": "rgb", "value": [float(c) for c in base_color]},
             "roughness": float(roughness), "metallic": float(metallic)}
 

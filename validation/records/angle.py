@@ -150,13 +150,15 @@ class MaterialParams:
     base_color: tuple
     roughness: float
     metallic: float
+    specular: bool = True  # False: a Lambertian material (no specular lobe); absent before schema version 5
 
     def to_json(self) -> dict:
-        return {"base_color": list(self.base_color), "roughness": self.roughness, "metallic": self.metallic}
+        return {"base_color": list(self.base_color), "roughness": self.roughness, "metallic": self.metallic,
+                "specular": bool(self.specular)}
 
     @classmethod
     def from_json(cls, d: dict) -> "MaterialParams":
-        return cls(tuple(d["base_color"]), d["roughness"], d["metallic"])
+        return cls(tuple(d["base_color"]), d["roughness"], d["metallic"], bool(d.get("specular", True)))
 
 
 @dataclass(frozen=True)
@@ -187,6 +189,7 @@ class CaseRecord:
     exact: ExactRecord | None = None
     gt_suspect: bool = False
     footprint: dict | None = None
+    stages: dict | None = None
 
     def to_json(self) -> dict:
         out = {"material": self.material, "material_params": self.material_params.to_json(),
@@ -201,6 +204,8 @@ class CaseRecord:
             out["exact"] = self.exact.to_json()
         if self.footprint is not None:
             out["footprint"] = copy.deepcopy(self.footprint)
+        if self.stages is not None:
+            out["stages"] = copy.deepcopy(self.stages)
         return out
 
     @classmethod
@@ -211,7 +216,7 @@ class CaseRecord:
                    copy.deepcopy(d["reference"]), copy.deepcopy(d["error"]), copy.deepcopy(d.get("physical")),
                    None if ladder is None else tuple(LadderStep.from_json(s) for s in ladder),
                    None if exact is None else ExactRecord.from_json(exact), bool(d.get("gt_suspect", False)),
-                   copy.deepcopy(d.get("footprint")))
+                   copy.deepcopy(d.get("footprint")), copy.deepcopy(d.get("stages")))
 
 
 @dataclass(frozen=True)
@@ -231,6 +236,7 @@ class EnvmapRecord:
     thumbnail_png: str | None = None
     ldr_capture: dict | None = None
     lights: tuple | None = None
+    stages: tuple | None = None  # the precomputed stages; None in files before schema version 5
 
     def to_json(self) -> dict:
         out = {"name": self.name, "file": self.file, "rotation_deg": self.rotation_deg, "width": self.width,
@@ -242,6 +248,8 @@ class EnvmapRecord:
             out["ldr_capture"] = dict(self.ldr_capture)
         if self.lights is not None:
             out["lights"] = [copy.deepcopy(x) for x in self.lights]
+        if self.stages is not None:
+            out["stages"] = list(self.stages)
         return out
 
     @classmethod
@@ -249,4 +257,5 @@ class EnvmapRecord:
         ldr = d.get("ldr_capture")
         return cls(d["name"], d["file"], d["rotation_deg"], d["width"], d["height"], dict(d["precompute_seconds"]),
                    d["display_exposure"], d.get("thumbnail_png"), None if ldr is None else dict(ldr),
-                   None if d.get("lights") is None else tuple(copy.deepcopy(x) for x in d["lights"]))
+                   None if d.get("lights") is None else tuple(copy.deepcopy(x) for x in d["lights"]),
+                   None if d.get("stages") is None else tuple(d["stages"]))

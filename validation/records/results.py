@@ -19,7 +19,9 @@ angle cases (its footprint on the table is a small square at every theta, ``gt_s
 and ``camera``), and added the suite's ``cross_check``, the cases' ``gt_suspect``, ``exact`` (the exact
 reference, whose Monte Carlo data were in the ladder's ``exact`` step before) and ``footprint``, and the
 run's ``gt_check``. 4 added the suite's ``sha256`` (of the suite file), ``gt_seed`` and ``gate`` (its
-``[gate]`` table, optional), which ``decorval compare`` reads. :func:`read_results` reads all four
+``[gate]`` table, optional), which ``decorval compare`` reads. 5 added the stages each case ran (its
+``stages``: the model's and the GT's BSDF) and each env map's precomputation built (``stages``), the
+materials' ``specular`` (false: Lambertian) and the kernel counts' ``unaligned``. :func:`read_results` reads all five
 (gzipped too, as baselines keep them): an older file is validated against the same schema with the
 keys added since optional, its ladder's ``exact`` step holding the Monte Carlo data (and its
 ``schema_version``), and returned as it is.
@@ -37,17 +39,18 @@ from pathlib import Path
 from ..io.errors import InputError
 from ..io.files import read_input
 
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 #: The version of ``sweep.json`` (:mod:`validation.run.sweep`), which has its own layout.
 SWEEP_SCHEMA_VERSION = 1
 #: The versions :func:`read_results` reads.
-READABLE_VERSIONS = (1, 2, 3, 4)
+READABLE_VERSIONS = (1, 2, 3, 4, 5)
 #: The required keys each ``$def`` of the schema gained in a version (optional when reading older files).
 ADDED_IN = {
     2: {"envmap": ("thumbnail_png", "lights"), "image_files": ("gt_png", "rt_png", "error_png"),
         "physical": ("fresnel_grazing",)},
     3: {"suite": ("cross_check",), "gt_settings": ("footprint_m", "camera"), "case": ("gt_suspect",)},
     4: {"suite": ("sha256", "gt_seed")},
+    5: {"envmap": ("stages",), "case": ("stages",), "material_params": ("specular",), "kernel_counts": ("unaligned",)},
 }
 #: Longest message of a schema error in :func:`read_results`'s one line (the instance can be a whole table).
 MESSAGE_CHARS = 200

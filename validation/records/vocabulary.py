@@ -1,4 +1,4 @@
-"""The names results use: ladder steps, what each one adds, and the metrics of a sweep point.
+"""The names results use: ladder steps, what each one adds, the stages, and the metrics of a sweep point.
 
 One definition, read by the cases that compute them (:mod:`validation.cases.ladder`), the analyses
 and the report.
@@ -17,6 +17,14 @@ LADDER_CAUSES = {"exact": "reference vs GT (noise only)", "sh_diffuse": "SH irra
 LADDER_LABELS = {"exact": "exact vs GT (noise)", "sh_diffuse": "SH irradiance",
                  "dp_filtered": "filtered IS (DP mips)", "split_sum": "split sum (n = v = R)",
                  "lut_storage": "LUT storage", "ldr_capture": "LDR capture + inverse TM"}
+#: The stages a case can run (``stages.model`` of a case: :data:`realtime_model.pipeline.STAGES` and the LDR
+#: capture), and the ladder steps whose marginal error each one is responsible for: the split sum's
+#: factorisation is what the LUT stores, so both of its steps are the LUT's.
+STAGE_STEPS = {"sh": ("sh_diffuse",), "dual_paraboloid": ("dp_filtered",), "lut": ("split_sum", "lut_storage"),
+               "lights": (), "ldr": ("ldr_capture",)}
+#: Short labels of the stages (the report).
+STAGE_LABELS = {"sh": "SH irradiance", "dual_paraboloid": "dual paraboloid + filtered IS",
+                "lut": "split sum + BRDF LUT", "lights": "punctual lights", "ldr": "LDR capture + inverse TM"}
 #: Accuracy and cost of one sweep point (:mod:`validation.run.sweep`); ``--target`` names one of them.
 SWEEP_METRICS = ("mean_rel_error", "p95_rel_error", "max_rel_error", "frame_ms", "shade_ms_per_mpx",
                  "precompute_ms")

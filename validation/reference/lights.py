@@ -44,7 +44,8 @@ def _is_spot(light) -> bool:
     return getattr(light, "target", None) is not None and getattr(light, "cutoff_angle", None) is not None
 
 
-def light_radiance_float64(light, p, wo, base_color, roughness: float, metallic: float) -> np.ndarray:
+def light_radiance_float64(light, p, wo, base_color, roughness: float, metallic: float,
+                           specular_lobe: bool = True) -> np.ndarray:
     """:math:`L_o(p)` towards ``wo`` from one light (module docstring), RGB per point; ``p`` (N, 3) or (3,)."""
     p = np.atleast_2d(np.asarray(p, float))
     wo = np.asarray(wo, float)
@@ -58,15 +59,16 @@ def light_radiance_float64(light, p, wo, base_color, roughness: float, metallic:
         axis /= np.linalg.norm(axis)
         beam = 0.75 * light.cutoff_angle if light.beam_width is None else light.beam_width
         I = I * spot_falloff_float64(-l @ axis, light.cutoff_angle, beam)[:, None]
-    f = brdf_numpy(l, wo, base_color, roughness, metallic)
+    f = brdf_numpy(l, wo, base_color, roughness, metallic, specular_lobe)
     return f * I * (np.maximum(l[:, 2], 0.0) / r2)[:, None]
 
 
-def lights_radiance_float64(lights, wo, base_color, roughness: float, metallic: float, p=(0.0, 0.0, 0.0)):
+def lights_radiance_float64(lights, wo, base_color, roughness: float, metallic: float, p=(0.0, 0.0, 0.0),
+                            specular_lobe: bool = True):
     """The sum over ``lights`` of :func:`light_radiance_float64` at the one point ``p`` (the patch centre), RGB."""
     total = np.zeros(3)
     for light in lights:
-        total += light_radiance_float64(light, p, wo, base_color, roughness, metallic)[0]
+        total += light_radiance_float64(light, p, wo, base_color, roughness, metallic, specular_lobe)[0]
     return total
 
 
@@ -82,13 +84,13 @@ def footprint_points(half_size: float, phi_deg: float, nodes: int = 16):
 
 
 def footprint_light_stats(lights, wo, base_color, roughness: float, metallic: float, half_size: float,
-                          phi_deg: float, nodes: int = 16) -> dict:
+                          phi_deg: float, nodes: int = 16, specular_lobe: bool = True) -> dict:
     """What the lights do across the GT's footprint: its mean and its centre value (RGB) and the
     luminance's spread over the nodes (max - min); the mean minus the centre is the footprint's bias."""
     pts, w = footprint_points(half_size, phi_deg, nodes)
     L = np.zeros((len(w), 3))
     for light in lights:
-        L += light_radiance_float64(light, pts, wo, base_color, roughness, metallic)
-    centre = lights_radiance_float64(lights, wo, base_color, roughness, metallic)
+        L += light_radiance_float64(light, pts, wo, base_color, roughness, metallic, specular_lobe)
+    centre = lights_radiance_float64(lights, wo, base_color, roughness, metallic, specular_lobe=specular_lobe)
     Y = L @ np.asarray(REC709_Y, float)
     return {"mean": (w @ L), "centre": centre, "spread_luminance": float(Y.max() - Y.min()) if len(Y) else 0.0}

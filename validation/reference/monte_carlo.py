@@ -39,7 +39,7 @@ import numpy as np
 from realtime_model import envmap as _envmap
 from realtime_model import importance_sampling as _is
 from realtime_model import microfacet as _mf
-from realtime_model._dr import PCG32, Array3f, Array3f64, Float, UInt32, UInt64, dr, opaque
+from realtime_model._dr import PCG32, Array3f, Array3f64, Float, UInt32, UInt64, dr, from_numpy, opaque
 
 from realtime_model.tone_mapping import REC709_Y
 
@@ -70,7 +70,7 @@ class EnvSampler:
         pmf = (weight / weight.sum()).ravel()
         cdf = np.cumsum(pmf)
         cdf[-1] = 1.0
-        f32 = lambda a: Float(np.asarray(a, np.float64).astype(np.float32))  # noqa: E731
+        f32 = from_numpy
         return EnvSampler(env, f32(cdf), f32(pmf), f32(np.maximum(omega, 1e-30)), f32(cos0), f32(cos1))
 
     def sample(self, u0, u1, u2):

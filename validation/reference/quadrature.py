@@ -25,11 +25,13 @@ from functools import lru_cache
 import numpy as np
 
 from realtime_model import envmap as _envmap
-from realtime_model._dr import Array3f
+from realtime_model._dr import vec3_from_numpy
 
 
-def brdf_numpy(wi: np.ndarray, wo: np.ndarray, base_color, roughness: float, metallic: float) -> np.ndarray:
-    """The model's BRDF in float64 numpy; ``wi`` (N, 3), ``wo`` (3,) unit vectors, local frame (+Z normal)."""
+def brdf_numpy(wi: np.ndarray, wo: np.ndarray, base_color, roughness: float, metallic: float,
+               specular_lobe: bool = True) -> np.ndarray:
+    """The model's BRDF in float64 numpy; ``wi`` (N, 3), ``wo`` (3,) unit vectors, local frame (+Z normal);
+    without its specular lobe when ``specular_lobe`` is False (a Lambertian material)."""
     c = np.asarray(base_color, float)
     a = max(roughness * roughness, 1e-4)
     a2 = a * a
@@ -47,7 +49,7 @@ def brdf_numpy(wi: np.ndarray, wo: np.ndarray, base_color, roughness: float, met
     F0 = 0.04 * (1 - metallic) + c * metallic
     F = F0[None, :] + (1 - F0[None, :]) * np.clip(1 - VoH, 0, 1)[:, None] ** 5
     spec = (D * G1(cos_i) * G1(np.full_like(cos_i, cos_o)) / np.maximum(4 * cos_i * cos_o, 1e-12))[:, None] * F
-    f = (1 - metallic) * c[None, :] / math.pi + spec
+    f = (1 - metallic) * c[None, :] / math.pi + (spec if specular_lobe else 0.0)
     return np.where(((cos_i > 0) & (cos_o > 0))[:, None], f, 0.0)
 
 
@@ -68,7 +70,7 @@ def reference_radiance(env: _envmap.Equirect, base_color, roughness: float, meta
         t = th[r0:r0 + rows_per_chunk]
         T, P = np.meshgrid(t, ph, indexing="ij")
         d = np.stack([np.sin(T) * np.cos(P), np.sin(T) * np.sin(P), np.cos(T)], -1).reshape(-1, 3)
-        L = _envmap.radiance(env, Array3f(*[d[:, k].astype(np.float32) for k in range(3)]))
+        L = _envmap.radiance(env, vec3_from_numpy(d))
         L = np.stack([np.asarray(L[k], dtype=np.float64) for k in range(3)], -1)
         f = brdf_numpy(d, wo, base_color, roughness, metallic)
         w = np.repeat(band[r0:r0 + rows_per_chunk], W) * d[:, 2]
@@ -159,7 +161,7 @@ def _grid(env: _envmap.Equirect, supersample: int, upper_only: bool):
     ph = (np.arange(W) + 0.5) * 2 * math.pi / W
     T, P = np.meshgrid(th, ph, indexing="ij")
     d = np.stack([np.sin(T) * np.cos(P), np.sin(T) * np.sin(P), np.cos(T)], -1).reshape(-1, 3)
-    L = _envmap.radiance(env, Array3f(*[d[:, k].astype(np.float32) for k in range(3)]))
+    L = _envmap.radiance(env, vec3_from_numpy(d))
     L = np.stack([np.asarray(L[k], dtype=np.float64) for k in range(3)], -1)
     return d, np.repeat(band, W), L
 

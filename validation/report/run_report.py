@@ -13,7 +13,7 @@ import numpy as np
 
 from ..analysis.scoring import Z_RESOLVED
 from ..analysis.summary import rel_error
-from . import accuracy, envmaps, gt_check, images, ladder, noise, physical, stability, sweep
+from . import accuracy, envmaps, gt_check, images, ladder, noise, physical, stability, stages, sweep
 from .compare import gate_banner
 from .context import ReportContext
 from .page import esc, html_page
@@ -22,6 +22,7 @@ from .page import esc, html_page
 SECTIONS = (
     accuracy.env_tables,
     ladder.ladder_section,
+    stages.stages_section,
     gt_check.gt_check_section,
     physical.physical_section,
     accuracy.error_plot,

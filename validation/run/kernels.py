@@ -14,14 +14,23 @@ Fields of :meth:`KernelCounter.record` (all per phase, and ``total``):
 - ``compiled``: kernels compiled in this run (in neither of drjit's caches);
 - ``from_disk``: kernels loaded from drjit's on-disk cache;
 - ``codegen_ms``: time generating their IR (paid on every launch, cached or not);
-- ``backend_ms``: time in the LLVM (or CUDA) compiler, paid only by ``compiled`` kernels.
+- ``backend_ms``: time in the LLVM (or CUDA) compiler, paid only by ``compiled`` kernels;
+- ``unaligned``: launches of kernels that read an input from memory not aligned to a full vector
+  (``align 1`` in their IR). Such a kernel's hash depends on where numpy's allocator happened to put an
+  array, so it misses drjit's cache in the next run: numpy arrays enter kernels through
+  :func:`realtime_model._dr.from_numpy`, and this count should be 0.
 """
 from __future__ import annotations
 
 from realtime_model._dr import dr
 
 #: The keys of one phase's record.
-FIELDS = ("launches", "distinct", "compiled", "from_disk", "codegen_ms", "backend_ms")
+FIELDS = ("launches", "distinct", "compiled", "from_disk", "codegen_ms", "backend_ms", "unaligned")
+
+
+def _unaligned(ir) -> bool:
+    """Whether a kernel's LLVM IR (a ``StringIO`` in drjit's history) loads an input with ``align 1``."""
+    return ir is not None and ", align 1," in ir.getvalue()
 
 
 class KernelCounter:
@@ -64,6 +73,7 @@ class KernelCounter:
             counts["from_disk"] += disk
             counts["codegen_ms"] += float(h.get("codegen_time", 0.0))
             counts["backend_ms"] += float(h.get("backend_time", 0.0))
+            counts["unaligned"] += _unaligned(h.get("ir"))
         counts["distinct"] = len(hashes)
 
     def record(self) -> dict:

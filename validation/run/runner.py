@@ -296,6 +296,7 @@ class SuiteRunner:
         cases = self.data["cases"]
         self.data["summary"] = {**accuracy([c["error"]["rel"]["luminance"] for c in cases]),
                                 **self.angle.cost(self.suite.cases()[-1])}
+        self.data["stage_costs"] = self.angle.stage_costs()
         self.data["gt_noise"] = {"check": gt_noise_check(cases, self.suite.spp),
                                  "study": gt_noise_study(self.suite, self.gt_cache)}
         self.data["gt_check"] = gt_check_summary(cases)

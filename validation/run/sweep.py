@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from realtime_model import pipeline as _pipe
-from realtime_model._dr import Array3f
+from realtime_model._dr import vec3_from_numpy
 from realtime_model.tone_mapping import luminance
 
 from ..analysis.summary import accuracy
@@ -82,7 +82,7 @@ def _rel_errors(harness, cases, gts) -> tuple:
             groups.setdefault(cases[i].material.name, []).append(i)
         for ids in groups.values():
             wo = np.array([_pipe.view_direction(cases[i].theta_deg, cases[i].phi_deg) for i in ids], np.float32)
-            L = _pipe.shade_plane(pre, cases[ids[0]].material, Array3f(wo[:, 0], wo[:, 1], wo[:, 2]), env.lights)
+            L = _pipe.shade_plane(pre, cases[ids[0]].material, vec3_from_numpy(wo), env.lights)
             rgb = np.stack([np.asarray(L[k], np.float64) for k in range(3)], -1)
             for i, v in zip(ids, rgb):
                 rel[i] = (float(luminance(v)) - gts[i]["luminance"]) / gts[i]["luminance"]

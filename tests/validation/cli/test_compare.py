@@ -86,7 +86,7 @@ def test_the_baseline_holds_what_the_gate_reads(gate_runs):
     names = sorted(p.name for p in (b / "images").iterdir())
     assert names == sorted(f"wood_knot__interior__top_light_down_{k}.exr" for k in ("gt", "rt", "gt_stderr"))
     meta = json.loads((b / "baseline.json").read_text())
-    assert meta["suite"] == "gate" and meta["schema_version"] == 4
+    assert meta["suite"] == "gate" and meta["schema_version"] == 5
     import gzip
     kept = json.loads(gzip.decompress((b / "results.json.gz").read_bytes()))
     assert kept == json.loads((gate_runs["run"] / "results.json").read_text())
@@ -190,7 +190,7 @@ def test_an_older_baseline_is_read(gate_runs, tmp_path, capsys):
     (b / "results.json").write_text(json.dumps(v3))
     assert main(["compare", str(b), str(gate_runs["run"]), "--html", str(tmp_path / "c.html")]) == 0
     err = capsys.readouterr().err
-    assert "schema_version: 3 -> 4" in err and "suite file sha256" in err
+    assert "schema_version: 3 -> 5" in err and "suite file sha256" in err
 
 
 def test_hostile_results_and_outputs_exit_2_with_one_line(gate_runs, tmp_path, capsys):

@@ -57,7 +57,7 @@ def _refused(tmp_path, data) -> str:
 
 
 def test_a_run_validates_against_the_schema(run_dir, results):
-    assert results["schema_version"] == SCHEMA_VERSION == 4
+    assert results["schema_version"] == SCHEMA_VERSION == 5
     assert schema_error(results) is None
     assert read_results(run_dir / "results.json") == results
     # what the behaviour suite is there for is all in it
@@ -187,7 +187,8 @@ def test_a_version_1_file_is_read(tmp_path, results):
     p.write_text(json.dumps(v1))
     assert read_results(p) == v1
     for c in v1["cases"]:
-        assert CaseRecord.from_json(c).to_json() == {**c, "gt_suspect": False}
+        assert CaseRecord.from_json(c).to_json() == {**c, "gt_suspect": False,
+                                                     "material_params": {**c["material_params"], "specular": True}}
     for env in v1["envmaps"]:
         assert EnvmapRecord.from_json(env).to_json() == env
     # ... as version 1: the keys it lacks are required of version 2, a misspelt key is refused in both
@@ -202,7 +203,7 @@ def test_a_version_1_file_is_read(tmp_path, results):
 def test_other_versions_are_refused(tmp_path, results, version):
     results["schema_version"] = version
     msg = _refused(tmp_path, results)
-    assert f"schema_version {version!r}" in msg and "1, 2, 3 or 4" in msg
+    assert f"schema_version {version!r}" in msg and "1, 2, 3, 4 or 5" in msg
 
 
 def test_not_results_at_all(tmp_path):
@@ -251,7 +252,8 @@ def test_a_version_2_file_is_read():
     v2 = read_results(p)
     assert v2["schema_version"] == 2 and "gt_check" not in v2
     for c in v2["cases"]:
-        assert CaseRecord.from_json(c).to_json() == {**c, "gt_suspect": False}
+        assert CaseRecord.from_json(c).to_json() == {**c, "gt_suspect": False,
+                                                     "material_params": {**c["material_params"], "specular": True}}
     from validation.analysis.gt_check import exact_check
     assert all(exact_check(c)["z"] is not None for c in v2["cases"])
     v2["schema_version"] = 3
@@ -284,3 +286,35 @@ def test_a_version_3_file_is_read(tmp_path, results):
     assert read_results(p)["suite"] == v3["suite"]
     v3["schema_version"] = 4
     assert "'sha256' is a required property" in _refused(tmp_path, v3)
+
+
+def test_a_version_4_file_is_read(tmp_path, results):
+    """Version 5 added the stages each case ran and each env map's precomputation built, the materials'
+    ``specular`` and the kernel counts' ``unaligned``: a file without them reads as version 4 and is refused
+    as version 5."""
+    v4 = copy.deepcopy(results)
+    for c in v4["cases"]:
+        del c["stages"]
+        del c["material_params"]["specular"]
+    for e in v4["envmaps"]:
+        del e["stages"]
+    for v in v4.get("kernels", {}).values():
+        del v["unaligned"]
+    v4["schema_version"] = 4
+    assert schema_error(v4, 4) is None
+    p = tmp_path / "v4.json"
+    p.write_text(json.dumps(v4))
+    assert read_results(p)["cases"][0]["material"] == results["cases"][0]["material"]
+    v4["schema_version"] = 5
+    assert "is a required property" in _refused(tmp_path, v4)
+
+
+def test_the_stages_each_case_ran(results):
+    """Every case lists the model's stages it ran and its GT's BSDF; each env map the stages it precomputed."""
+    for c in results["cases"]:
+        st = c["stages"]
+        assert st["gt_bsdf"] == ("decor_ggx" if c["material_params"]["specular"] else "diffuse")
+        assert ("sh" in st["model"]) == (c["material_params"]["metallic"] < 1.0)
+        assert ("dual_paraboloid" in st["model"]) == c["material_params"]["specular"]
+    for e in results["envmaps"]:
+        assert set(e["stages"]) <= {"sh", "dual_paraboloid", "lut"}

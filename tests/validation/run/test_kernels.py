@@ -18,3 +18,26 @@ def test_counts_launches_and_distinct_kernels_per_phase():
     assert rec["a"]["launches"] == 3 and rec["a"]["distinct"] == 1
     assert rec["b"]["launches"] == 2 and rec["b"]["distinct"] == 2
     assert rec["total"]["launches"] == 5 and rec["total"]["distinct"] == 2
+
+
+def test_counts_kernels_that_read_unaligned_numpy_memory():
+    """A numpy array at an address that is not a multiple of 64 bytes gives a kernel with ``align 1`` loads (a
+    hash that depends on the allocator); ``from_numpy`` copies it to aligned memory, and the kernel is the same
+    wherever the array was."""
+    import numpy as np
+
+    from realtime_model._dr import from_numpy
+
+    buf = np.zeros(4096, np.uint8)
+    start = -buf.ctypes.data % 64
+    views = [np.frombuffer(buf[start + off:start + off + 4000], np.float32) for off in (0, 4, 16, 32)]
+    with KernelCounter() as k:
+        k.phase("raw")
+        for v in views:
+            dr.eval(dr.sin(Float(v)) + dr.opaque(Float, 1.0))
+        k.phase("aligned")
+        for v in views:
+            dr.eval(dr.sin(from_numpy(v)) + dr.opaque(Float, 1.0))
+    rec = k.record()
+    assert rec["raw"]["unaligned"] == 3 and rec["raw"]["distinct"] == 2
+    assert rec["aligned"]["unaligned"] == 0 and rec["aligned"]["distinct"] == 1
