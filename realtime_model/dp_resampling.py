@@ -162,8 +162,8 @@ def build_operator(width: int, height: int, resolution: int, supersample: int, b
 
 def _group(keys: np.ndarray) -> tuple:
     """``(unique keys ascending, group of every key)``: ``np.unique`` with ``return_inverse``, by one
-    unstable argsort (about twice as fast)."""
-    order = np.argsort(keys)
+    argsort: numpy's stable sort (a timsort for int64), which uses the keys' ascending runs."""
+    order = np.argsort(keys, kind="stable")
     s = keys[order]
     start = np.concatenate([[True], s[1:] != s[:-1]])
     inv = np.empty(len(keys), np.int64)

@@ -42,11 +42,19 @@ def write_exr(tmp_path):
     return write
 
 
+@pytest.fixture(scope="session")
+def _shared_operators(tmp_path_factory):
+    return tmp_path_factory.mktemp("dp-operators")
+
+
 @pytest.fixture(autouse=True)
-def _private_gt_cache(tmp_path_factory, monkeypatch):
-    """Every test gets an empty GT cache of its own (never the user's ~/.cache)."""
+def _private_gt_cache(tmp_path_factory, monkeypatch, _shared_operators):
+    """Every test gets an empty GT cache of its own (never the user's ~/.cache); the dual paraboloid's
+    resampling operators, functions of the settings alone, are shared by the session's tests."""
+    from validation.cases.operators import ENV_VAR as OPERATORS
     from validation.gt.cache import ENV_VAR
     monkeypatch.setenv(ENV_VAR, str(tmp_path_factory.mktemp("gtcache")))
+    monkeypatch.setenv(OPERATORS, str(_shared_operators))
 
 
 OAK = ("oak", (0.45, 0.30, 0.18), 0.45, 0.0)

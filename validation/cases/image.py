@@ -138,4 +138,12 @@ def run_image_case(case: ImageCase, screen: Screen, width_px: int, spp: int, see
             "position": list(light.position), "target": list(light.target), "intensity": list(light.intensity),
             "cutoff_angle": light.cutoff_angle, "beam_width": light.beam_width},
         W, H, int(spp), int(seed), float(exposure), t1 - t0, t2 - t1, cached, image_metrics(gt, rt, gt_se, exposure),
-        image_metrics(gt, g2["gt"], np.hypot(gt_se, g2["gt_stderr"]), exposure), phys, files).to_json()
+        image_metrics(gt, g2["gt"], np.hypot(gt_se, g2["gt_stderr"]), exposure), phys, files,
+        image_stages(case, req, pre)).to_json()
+
+
+def image_stages(case: ImageCase, req, pre) -> dict:
+    """What an image case ran: the precomputed stages (all of them: its decor is textured), the lights where
+    the view or the map has any, and the normal-map path (every decor has a normal map; a flat one's is +Z
+    everywhere); its GT's BSDF."""
+    return {"model": list(pre.stages) + (["lights"] if req.lights else []) + ["normal_map"], "gt_bsdf": "decor_ggx"}

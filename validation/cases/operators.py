@@ -4,6 +4,8 @@ An operator (:mod:`realtime_model.dp_resampling`) depends only on the map's size
 ``dp`` settings; building one takes seconds, applying it milliseconds. :class:`OperatorStore` keeps them
 as ``.npz`` files named by a hash of their key, so a second run (or process) builds none. A file that
 does not read back as the operator of its key (damaged, cut short, another version) is built again.
+``DECORVAL_OPERATOR_CACHE`` names another folder for them (shared by runs whose GT caches differ: an
+operator is the same whatever the renders).
 """
 from __future__ import annotations
 
@@ -21,6 +23,8 @@ from ..io.files import atomic_write, read_input, source_digest
 OPERATOR_SOURCES = ("realtime_model/dp_resampling.py", "realtime_model/dual_paraboloid.py", "realtime_model/envmap.py",
                     "realtime_model/_dr.py")
 _CODE: list = []
+#: The environment variable naming the operators' folder (default: ``dp-operators`` beside the GT cache).
+ENV_VAR = "DECORVAL_OPERATOR_CACHE"
 #: The largest operator file read back (a 512^2 paraboloid at 16^2 lookups is about 60 MB).
 MAX_OPERATOR_BYTES = 2 ** 30
 
@@ -65,6 +69,10 @@ def store_beside(gt_cache) -> OperatorStore:
     two-hex-digit sub-folders, so ``dp-operators`` is apart from them), or in the default GT cache's
     folder when a run has none (``--no-gt-cache`` turns off reusing renders; an operator is no render,
     only a function of the settings, and keeping it spares every later run the build)."""
+    import os
+
     from ..gt.cache import default_dir
+    if os.environ.get(ENV_VAR):
+        return OperatorStore(Path(os.environ[ENV_VAR]).expanduser())
     root = Path(gt_cache.root) if gt_cache is not None else default_dir()
     return OperatorStore(root / "dp-operators")

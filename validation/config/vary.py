@@ -71,6 +71,13 @@ def apply_sets(suite, sets):
     if not sets:
         return suite
     import dataclasses
+    settings = settings_with_sets(suite.settings, sets)
+    check_combinations(settings, suite.pareto, f"{suite.path}: pareto (with --set)")
+    return dataclasses.replace(suite, settings=settings)
+
+
+def settings_with_sets(settings, sets):
+    """Real-time ``settings`` with ``--set KEY=VALUE`` overrides (one-line errors)."""
     flat = {}
     for item in sets:
         key, eq, text = item.partition("=")
@@ -81,8 +88,6 @@ def apply_sets(suite, sets):
         except ValueError as exc:
             raise InputError(f"--set {exc}") from None
     try:
-        settings = suite.settings.with_overrides(flat)
+        return settings.with_overrides(flat)
     except ValueError as exc:
         raise InputError(f"--set {exc}") from None
-    check_combinations(settings, suite.pareto, f"{suite.path}: pareto (with --set)")
-    return dataclasses.replace(suite, settings=settings)

@@ -38,6 +38,7 @@ class ImageRecord:
     noise_floor: dict
     physical: dict | None
     files: dict
+    stages: dict | None = None  # what the case ran (as an angle case's ``stages``); None before schema version 5
 
     def to_json(self) -> dict:
         return {"decor": self.decor, "envmap": self.envmap, "view": self.view, "eye": list(self.eye),
@@ -45,11 +46,11 @@ class ImageRecord:
                 "seed": self.seed, "exposure": self.exposure, "gt_seconds": self.gt_seconds,
                 "rt_seconds": self.rt_seconds, "gt_cached": self.gt_cached, "metrics": dict(self.metrics),
                 "noise_floor": dict(self.noise_floor), "physical": copy.deepcopy(self.physical),
-                "files": dict(self.files)}
+                "files": dict(self.files), **({} if self.stages is None else {"stages": copy.deepcopy(self.stages)})}
 
     @classmethod
     def from_json(cls, d: dict) -> "ImageRecord":
         return cls(d["decor"], d["envmap"], d["view"], tuple(d["eye"]), copy.deepcopy(d["light"]), d["width"],
                    d["height"], d["spp"], d["seed"], d["exposure"], d["gt_seconds"], d["rt_seconds"],
                    d["gt_cached"], dict(d["metrics"]), dict(d["noise_floor"]), copy.deepcopy(d["physical"]),
-                   dict(d["files"]))
+                   dict(d["files"]), copy.deepcopy(d.get("stages")))

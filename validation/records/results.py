@@ -50,7 +50,8 @@ ADDED_IN = {
         "physical": ("fresnel_grazing",)},
     3: {"suite": ("cross_check",), "gt_settings": ("footprint_m", "camera"), "case": ("gt_suspect",)},
     4: {"suite": ("sha256", "gt_seed")},
-    5: {"envmap": ("stages",), "case": ("stages",), "material_params": ("specular",), "kernel_counts": ("unaligned",)},
+    5: {"envmap": ("stages",), "case": ("stages",), "image": ("stages",), "material_params": ("specular",),
+        "kernel_counts": ("unaligned",)},
 }
 #: Longest message of a schema error in :func:`read_results`'s one line (the instance can be a whole table).
 MESSAGE_CHARS = 200

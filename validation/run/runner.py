@@ -302,7 +302,7 @@ class SuiteRunner:
         self.data["gt_check"] = gt_check_summary(cases)
         if self.suite.pareto:
             from .sweep import pareto_on_run
-            self.data["pareto"] = pareto_on_run(self.suite, cases, self.progress)
+            self.data["pareto"] = pareto_on_run(self.suite, cases, self.progress, self.gt_cache)
         _progress.gt_noise_warning(self.data["gt_noise"]["check"])
         _progress.gt_check_warnings(self.data["gt_check"])
         self.data["finished"] = _now()

@@ -33,7 +33,9 @@ from realtime_model.tone_mapping import luminance
 
 from ..analysis.summary import accuracy
 from ..cases.angle import gt_request
+from ..cases.angle import precompute_stages
 from ..cases.harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx
+from ..cases.operators import store_beside
 from ..gt.scene import case_seed, render_cached
 from ..io.errors import InputError
 from ..io.files import write_json
@@ -44,10 +46,12 @@ from ..records.results import SWEEP_SCHEMA_VERSION
 GT_KEYS = ("rgb", "stderr", "luminance", "stderr_luminance", "spp")
 
 
-def pareto_on_run(suite, cases: list, progress=sys.stderr) -> dict:
-    """The suite's ``pareto`` sweep on a run's own GT (its case records; no second GT render)."""
+def pareto_on_run(suite, cases: list, progress=sys.stderr, gt_cache=None) -> dict:
+    """The suite's ``pareto`` sweep on a run's own GT (its case records; no second GT render); the
+    resampling operators are kept beside ``gt_cache``."""
     gts = [{k: c["gt"][k] for k in GT_KEYS} for c in cases]
-    sweep = run_sweep(suite, [(k, list(v)) for k, v in suite.pareto], None, progress=progress, gts=gts)
+    sweep = run_sweep(suite, [(k, list(v)) for k, v in suite.pareto], None, progress=progress, gts=gts,
+                      gt_cache=gt_cache)
     return {k: sweep[k] for k in ("vary", "gt_mean_rel_stderr", "points")}
 
 
@@ -107,7 +111,8 @@ def run_sweep(suite, vary: list, out_dir, progress=sys.stderr, gts=None, gt_cach
             settings = suite.settings.with_overrides(overrides)
         except ValueError as exc:
             raise InputError(f"--vary {exc}") from None
-        rel, pre_ms, shade_ms, lut_ms = _rel_errors(RealtimeHarness(settings), cases, gts)
+        harness = RealtimeHarness(settings, store_beside(gt_cache), precompute_stages(suite))
+        rel, pre_ms, shade_ms, lut_ms = _rel_errors(harness, cases, gts)
         point = {"settings": overrides, **accuracy(rel.tolist()), "precompute_ms": float(np.mean(pre_ms)),
                  "shade_ms_per_mpx": float(np.mean(shade_ms)),
                  "frame_ms": float(np.mean(pre_ms) + np.mean(shade_ms)), "lut_ms": float(max(lut_ms)),

@@ -4,6 +4,7 @@ import json
 
 import pytest
 
+from realtime_model.settings import RealtimeSettings
 from validation.bench.measure import parse_sizes
 from validation.records.bench import SEED_TABLE_1, STAGES
 from validation.cli import main
@@ -13,7 +14,7 @@ from validation.io.errors import InputError
 def test_bench_writes_json_and_report(tmp_path, capsys):
     out = tmp_path / "b"
     assert main(["bench", "--sizes", "64x32,128x64", "--repeats", "1", "--samples", "4,8", "--out", str(out),
-                 "--quiet"]) == 0
+                 "--set", "dp.resolution=64", "--quiet"]) == 0
     d = json.loads((out / "bench.json").read_text())
     assert d["schema_version"] == 1 and d["backend"] == "llvm" and d["device"]
     assert set(d["sizes"]) == {"64x32", "128x64"}
@@ -27,12 +28,14 @@ def test_bench_writes_json_and_report(tmp_path, capsys):
         assert s["floor"]["median_ms"] == min(s["floor"]["methods"].values())
     assert set(d["forward"]["ms_per_mpx"]) == {"4", "8"}
     tr = d["supersample_trade"]
-    assert set(tr["rows"]) == {"1", "2", "4", "8", "16"} and tr["default"] == 4 and tr["map"] == "interior.exr"
+    assert set(tr["rows"]) == {"1", "2", "4", "8", "16"} and tr["default"] == RealtimeSettings().dp.supersample and tr["map"] == "interior.exr"
     assert tr["reference_supersample"] == 32
     err = {k: r["level_rms_error"] for k, r in tr["rows"].items()}
-    # more lookups per texel, closer to the 32 x 32 reference, on every level reported
+    # the most lookups per texel come closest to the 32 x 32 reference on every level reported (fewer alias the
+    # map's small lamps, more or less by chance), and 16 x 16, the default, keeps level 0 within 15 %
     for lvl in ("0", "2", "4"):
-        assert err["16"][lvl] < err["4"][lvl] < err["1"][lvl]
+        assert err["16"][lvl] < min(err[k][lvl] for k in ("1", "2", "4"))
+    assert err["16"]["0"] < 0.15
     assert set(d["growth"]) >= set(STAGES) | {"forward vs samples"}
     assert d["seed_table_1"]["stages_ms"]["total"] == list(SEED_TABLE_1["total"])
     html = (out / "bench.html").read_text()
@@ -40,9 +43,11 @@ def test_bench_writes_json_and_report(tmp_path, capsys):
     assert "dp.supersample" in html
 
 
-def test_bench_bad_input(capsys):
+def test_bench_bad_input(capsys, tmp_path):
     with pytest.raises(InputError, match="W = 2H"):
         parse_sizes("100x100")
+    assert main(["bench", "--sizes", "64x32", "--set", "dp.resolution=3", "--out", str(tmp_path / "b")]) == 2
+    assert "--set" in capsys.readouterr().err and not (tmp_path / "b").exists()
     from realtime_model import _dr
     if not _dr.backend_available("cuda"):
         assert main(["bench", "--sizes", "64x32", "--backend", "cuda", "--out", "/tmp/x"]) == 2

@@ -81,6 +81,9 @@ spp = 16
         assert {"rel_mse", "delta_E_ITP_mean", "flip_hdr_mean", "gt_rel_stderr_median"} <= set(r["metrics"])
         assert all(np.isfinite(v) for v in r["metrics"].values())
         assert (out / r["files"]["gt"]).exists() and (out / r["files"]["rt"]).exists()
+        # the normal-map path runs for every decor; the light code where the view has a light
+        lights = ["lights"] if r["light"] is not None else []
+        assert r["stages"] == {"model": ["sh", "dual_paraboloid", "lut", *lights, "normal_map"], "gt_bsdf": "decor_ggx"}
         assert r["noise_floor"]["mean_abs_rel"] > 0
         assert r["physical"]["bsdf"] == "principled" and (out / r["files"]["physical"]).exists()
         assert np.isfinite(r["physical"]["model_error"]["mean_rel"])

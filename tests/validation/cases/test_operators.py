@@ -19,12 +19,15 @@ def test_a_stored_operator_reads_back_and_a_damaged_or_foreign_one_is_none(tmp_p
     assert store.load(op.key) is None
 
 
-def test_the_store_lives_in_the_gt_cache_folder(tmp_path, monkeypatch):
+def test_the_store_lives_in_the_gt_cache_folder_unless_its_variable_names_one(tmp_path, monkeypatch):
     class Cache:
         root = tmp_path / "gt"
+    monkeypatch.delenv("DECORVAL_OPERATOR_CACHE")
     assert store_beside(Cache()).root == tmp_path / "gt" / "dp-operators"
     monkeypatch.setenv("DECORVAL_GT_CACHE", str(tmp_path / "default"))
     assert store_beside(None).root == tmp_path / "default" / "dp-operators"
+    monkeypatch.setenv("DECORVAL_OPERATOR_CACHE", str(tmp_path / "ops"))
+    assert store_beside(Cache()).root == store_beside(None).root == tmp_path / "ops"
 
 
 def test_an_unwritable_store_only_costs_a_rebuild(tmp_path):
