@@ -6,15 +6,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..records.vocabulary import LADDER_LABELS, STAGE_LABELS, STAGE_STEPS
-from .page import esc, num, pct
+from .page import esc, num, pct, signed_pct
 
 _INTRO = ("<h2>What each stage costs, and the error it removes</h2>"
           "<p>A case runs only the stages its scene needs: no SH for a pure metal, no dual paraboloid or LUT "
           "for a Lambertian material (<code>specular = false</code>), no light code without lights, no LDR path "
           "without <code>ldr.capture</code>. Per stage: the cases that ran it, the error it adds over the exact "
-          "reference (the summed marginal errors of its ladder steps, |mean| and 95th percentile of |·| over "
-          "those cases) and its measured cost: its precomputation per frame (the LUT's once per settings) and its "
-          "own part of the forward pass per million pixels. A stage whose error is small beside its cost is one "
+          "reference (the summed marginal errors of its ladder steps: their mean and the 95th percentile of "
+          "their |·| over those cases) and its measured cost: its precomputation per frame (the LUT's once per "
+          "settings; the LDR capture is not timed) and its own part of the forward pass per million pixels. A stage whose error is small beside its cost is one "
           "to make cheaper; a stage no case ran costs nothing.</p>")
 
 
@@ -36,7 +36,7 @@ def _row(stage: str, cases, costs: dict) -> str:
                 f"<td colspan=5 class='l'>not needed by this suite: left out</td></tr>")
     err = _stage_errors(cases, stage)
     steps = ", ".join(LADDER_LABELS[s] for s in STAGE_STEPS[stage]) or "(exact in the model)"
-    mean = pct(abs(float(err.mean()))) if err.size else "–"
+    mean = signed_pct(float(err.mean()), digits=1) if err.size else "–"
     p95 = pct(float(np.percentile(np.abs(err), 95))) if err.size else "–"
     cost = costs.get(stage) or {}
     per = " (once per settings)" if cost.get("per") == "settings" else ""
@@ -52,7 +52,7 @@ def stages_section(data, ctx) -> str | None:
         return None
     costs = data.get("stage_costs") or {}
     h = [_INTRO, "<table><tr><th class='l'>stage</th><th>cases that ran it</th><th class='l'>its ladder steps</th>"
-         "<th>|mean| error added</th><th>p95 |error| added</th><th>precompute (ms)</th>"
+         "<th>mean error added</th><th>p95 |error| added</th><th>precompute (ms)</th>"
          "<th>forward (ms / Mpx)</th></tr>"]
     h += [_row(stage, cases, costs) for stage in STAGE_STEPS]
     h.append("</table>")

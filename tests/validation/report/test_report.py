@@ -13,6 +13,7 @@ from validation.cli import main
 from validation.report import build_report
 from validation.report.context import ReportContext
 from validation.report.run_report import SECTIONS
+from validation.report.stages import stages_section
 
 ROOT = Path(__file__).resolve().parents[3]
 REPORT = ROOT / "validation" / "report"
@@ -28,7 +29,7 @@ spp = 8
 HEADINGS = ("Env map <code>interior</code>", "Where the error comes from: the approximation ladder",
             "Model error: the material model against physics", "Fresnel at grazing angles",
             "Error versus view angle", "Real-time versus GT luminance", "Images: what the person at the table sees",
-            "Ground-truth noise", "Environment maps", "Settings")
+            "Ground-truth noise", "Environment maps", "Settings", "What each stage costs, and the error it removes")
 
 
 @pytest.fixture(scope="module")
@@ -85,6 +86,10 @@ def test_sections_without_data_are_left_out(run_dir, tmp_path):
     for h in ("Images:", "approximation ladder", "Model error", "Speed–accuracy", "Stability at the extremes"):
         assert h not in html, h
     assert "(no thumbnail in these results)" in html and "Error versus view angle" in html
+    # results from before the stages were recorded (schema version 4) have no stage section
+    for c in data["cases"]:
+        del c["stages"]
+    assert stages_section(data, ctx) is None
 
 
 def test_stability_section_and_missing_pictures(run_dir, tmp_path):
