@@ -139,7 +139,13 @@ def internal_error(exc: BaseException, args) -> int:
 
 
 def _interrupted(exc: KeyboardInterrupt, quiet: bool = False) -> int:
-    """Exit 143 after SIGTERM and 130 after Ctrl-C, with one line (none when ``quiet``: it was said)."""
+    """Exit 143 after SIGTERM and 130 after Ctrl-C, with one line (none when ``quiet``: it was said).
+
+    An interrupt that did not come through :func:`_on_signal` (raised by a render's C++ after it saw the
+    signal first) is recorded as if it had, so that the signal, still pending for Python, is ignored on the
+    way out instead of ending the exit with a status of -2."""
+    if not _SIGNALS:
+        _SIGNALS.append(signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT)
     terminated = isinstance(exc, Terminated) or signal.SIGTERM in _SIGNALS
     if not quiet:
         print("decorval: terminated (SIGTERM); finished cases are in results.json and its journal" if terminated

@@ -216,3 +216,17 @@ def test_sigterm_inside_a_render_is_still_a_termination(tiny_suite, tmp_path, mo
     assert capsys.readouterr().err.strip().splitlines()[-1].startswith("decorval: terminated (SIGTERM)")
     assert (out / "results.json").exists() and not (out / "error.log").exists()
     assert signal.getsignal(signal.SIGTERM) is before  # main puts the handler it found back
+
+
+def test_an_interrupt_raised_past_the_handler_still_exits_130_and_ignores_what_is_pending():
+    """A render's C++ can see Ctrl-C first and raise KeyboardInterrupt itself, with the signal still pending
+    for Python: the command exits 130 with its one line, and SIGINT and SIGTERM are ignored on the way
+    out, so that the pending signal cannot turn the exit status into -2."""
+    code = ("import signal, sys\nfrom validation.cli import bench, main\n"
+            "def interrupted(args):\n    raise KeyboardInterrupt()\n"
+            "bench.main = interrupted\nsys.argv = ['decorval', 'bench', '--out', 'x']\nrc = main()\n"
+            "assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN, signal.getsignal(signal.SIGINT)\n"
+            "assert signal.getsignal(signal.SIGTERM) is signal.SIG_IGN\nsys.exit(rc)\n")
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 130, p.stderr
+    assert p.stderr.strip().splitlines()[-1] == "decorval: interrupted; finished cases are in results.json"
