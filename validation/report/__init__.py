@@ -1,7 +1,7 @@
 """HTML reports, built from results only: a run's ``results.json``, a sweep's ``sweep.json``, ``bench.json``.
 
 Holds the run report (:mod:`.run_report`: a header, then the sections of its registry, one module
-per topic: :mod:`.accuracy`, :mod:`.ladder`, :mod:`.physical`, :mod:`.images`, :mod:`.sweep`,
+per topic: :mod:`.accuracy`, :mod:`.ladder`, :mod:`.stages`, :mod:`.physical`, :mod:`.images`, :mod:`.sweep`,
 :mod:`.noise`, :mod:`.stability`, :mod:`.envmaps`), the sweep page (:mod:`.sweep`), the bench page
 (:mod:`.bench`, :func:`~.bench.build_bench_report`) and what every page shares (:mod:`.page`:
 style, document, embedded figures, number formats).
