@@ -39,6 +39,7 @@ class KernelCounter:
 
     def __init__(self):
         self._hashes: dict = {}
+        self._aligned: dict = {}  # hash -> whether its IR reads every input aligned (read once per hash)
         self._counts: dict = {}
         self._phase = "setup"
         self._was = False
@@ -73,7 +74,10 @@ class KernelCounter:
             counts["from_disk"] += disk
             counts["codegen_ms"] += float(h.get("codegen_time", 0.0))
             counts["backend_ms"] += float(h.get("backend_time", 0.0))
-            counts["unaligned"] += _unaligned(h.get("ir"))
+            key = h.get("hash")
+            if key not in self._aligned:  # one kernel, one IR: its text is searched the first time only
+                self._aligned[key] = not _unaligned(h.get("ir"))
+            counts["unaligned"] += not self._aligned[key]
         counts["distinct"] = len(hashes)
 
     def record(self) -> dict:
