@@ -25,7 +25,7 @@ from functools import lru_cache
 import numpy as np
 
 from realtime_model import envmap as _envmap
-from realtime_model._dr import vec3_from_numpy
+from realtime_model._dr import Float64, UInt32, dr, vec3_from_numpy
 
 
 def brdf_numpy(wi: np.ndarray, wo: np.ndarray, base_color, roughness: float, metallic: float,
@@ -139,17 +139,48 @@ def _lobe(NoV: float, roughness: float, g_term: str, n_u: int, n_phi: int):
     return g_vis, Fc
 
 
+def _albedo_sums(NoV: float, roughness: float, g_term: str, n_u: int, n_phi: int) -> tuple:
+    """The means of ``g_vis`` and ``g_vis Fc`` over the grid of :func:`_lobe`, summed in one float64 drjit kernel.
+
+    The same nodes and formulas as :func:`_lobe` (the numpy statement of them, which a test holds this
+    to); n.v and alpha^2 are opaque inputs, so one compiled kernel serves every pair of a suite."""
+    a = max(roughness ** 2, 1e-4)
+    a2 = dr.opaque(Float64, a * a)
+    nv = dr.opaque(Float64, float(NoV))
+    sv = dr.opaque(Float64, math.sqrt(max(1 - NoV * NoV, 0.0)))
+    k = dr.arange(UInt32, n_u * n_phi)
+    i, j = k // n_phi, k % n_phi
+    U = (Float64(i) + 0.5) / n_u
+    P = (Float64(j) + 0.5) * (2 * math.pi / n_phi)
+    c2 = (1 - U) / (1 + (a2 - 1) * U)
+    ct, st = dr.sqrt(c2), dr.sqrt(1 - c2)
+    sp, cp = dr.sincos(P)
+    hx, hz = st * cp, ct
+    VoH = hx * sv + hz * nv
+    NoL = 2 * VoH * hz - nv
+
+    def G1(c):
+        c = dr.maximum(c, 1e-12)
+        return 2 / (1 + dr.sqrt(1 + a2 * (1 - c * c) / (c * c)))
+    G = G1(NoL) * G1(nv) if g_term == "separable" else G1(nv) + 0 * NoL
+    g_vis = dr.select((NoL > 0) & (VoH > 0), G * VoH / (ct * nv), 0.0)
+    Fc = dr.clip(1 - VoH, 0, 1)
+    Fc2 = Fc * Fc
+    sums = dr.sum(g_vis), dr.sum(g_vis * (Fc2 * Fc2 * Fc))
+    n = n_u * n_phi
+    return float(sums[0][0]) / n, float(sums[1][0]) / n
+
+
 @lru_cache(maxsize=4096)
 def _albedo_scale_bias(NoV: float, roughness: float, g_term: str, n_u: int, n_phi: int) -> tuple:
     """Karis' (A, B): the albedo is :math:`F_0 A + B`."""
-    g_vis, Fc = _lobe(NoV, roughness, g_term, n_u, n_phi)
-    return float(np.mean(g_vis * (1 - Fc))), float(np.mean(g_vis * Fc))
+    S0, S1 = _albedo_sums(NoV, roughness, g_term, n_u, n_phi)
+    return S0 - S1, S1
 
 
-@lru_cache(maxsize=4096)
 def _albedo_scalar(NoV: float, roughness: float, F0: float, g_term: str, n_u: int, n_phi: int) -> float:
-    g_vis, Fc = _lobe(NoV, roughness, g_term, n_u, n_phi)
-    return float(np.mean(g_vis * (F0 + (1 - F0) * Fc)))
+    A, B = _albedo_scale_bias(NoV, roughness, g_term, n_u, n_phi)
+    return F0 * A + B
 
 
 def _grid(env: _envmap.Equirect, supersample: int, upper_only: bool):

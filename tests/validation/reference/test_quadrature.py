@@ -39,8 +39,21 @@ def test_specular_albedo_is_memoised_by_view_and_roughness_only():
     b = Q.specular_albedo_quadrature(0.37, 0.41, np.array([0.04, 0.04, 0.04]), n_u=256, n_phi=64)
     info = Q._albedo_scale_bias.cache_info()
     assert (info.misses, info.hits) == (1, 1)
-    g_vis, Fc = Q._lobe(0.37, 0.41, "separable", 256, 64)
-    A, B = np.mean(g_vis * (1 - Fc)), np.mean(g_vis * Fc)
+    A, B = Q._albedo_scale_bias(0.37, 0.41, "separable", 256, 64)
     assert np.array_equal(a, np.array([0.9, 0.6, 0.3]) * A + B) and np.array_equal(b, np.full(3, 0.04) * A + B)
-    assert Q.specular_albedo_quadrature(0.37, 0.41, 0.04, n_u=256, n_phi=64) == float(
-        np.mean(g_vis * (0.04 + 0.96 * Fc)))
+    assert Q.specular_albedo_quadrature(0.37, 0.41, 0.04, n_u=256, n_phi=64) == 0.04 * A + B
+    g_vis, Fc = Q._lobe(0.37, 0.41, "separable", 256, 64)
+    assert Q.specular_albedo_quadrature(0.37, 0.41, 0.04, n_u=256, n_phi=64) == pytest.approx(
+        float(np.mean(g_vis * (0.04 + 0.96 * Fc))), rel=1e-14)
+
+
+@pytest.mark.parametrize("g_term", ["separable", "masking_only"])
+@pytest.mark.parametrize("NoV, roughness", [(1.0, 0.02), (0.5, 0.4), (0.0871557, 0.05), (0.05, 1.0), (0.3, 0.0)])
+def test_albedo_kernel_sums_the_numpy_grid(NoV, roughness, g_term):
+    """The drjit float64 kernel sums the very grid :func:`_lobe` states in numpy: equal to summation order."""
+    import numpy as np
+    from validation.reference import quadrature as Q
+    g_vis, Fc = Q._lobe(NoV, roughness, g_term, 512, 128)
+    S0, S1 = Q._albedo_sums(NoV, roughness, g_term, 512, 128)
+    assert S0 == pytest.approx(float(np.mean(g_vis)), rel=1e-13, abs=1e-300)
+    assert S1 == pytest.approx(float(np.mean(g_vis * Fc)), rel=1e-13, abs=1e-300)
