@@ -23,8 +23,8 @@ combined standard error (sd), at most 1.4; the real-time values by float32 round
 relative, as the lights now square the roughness in float32; the images not at all); and when level 0
 of the dual paraboloid came from its precomputed resampling operator (the same weights summed in
 another order: the real-time values moved by at most 1.6e-7 relative, the GT and exact values not);
-and when the split-sum step's albedo quadrature was summed in a float64 drjit kernel (the ladder's
-values moved by at most 1.3e-15 relative, their marginal errors by 3e-12). The suite pins
+and when the split-sum step's albedo quadrature was evaluated in a float64 drjit kernel (the ladder's
+values moved by at most 2.4e-16 relative, their marginal errors by 1.4e-13). The suite pins
 ``dp.supersample = 4``, the default when these values were written, so that they stand.
 """
 import json

@@ -140,7 +140,7 @@ def _lobe(NoV: float, roughness: float, g_term: str, n_u: int, n_phi: int):
 
 
 def _albedo_sums(NoV: float, roughness: float, g_term: str, n_u: int, n_phi: int) -> tuple:
-    """The means of ``g_vis`` and ``g_vis Fc`` over the grid of :func:`_lobe`, summed in one float64 drjit kernel.
+    """The means of ``g_vis`` and ``g_vis Fc`` over the grid of :func:`_lobe`, evaluated in one float64 drjit kernel.
 
     The same nodes and formulas as :func:`_lobe` (the numpy statement of them, which a test holds this
     to); n.v and alpha^2 are opaque inputs, so one compiled kernel serves every pair of a suite."""
@@ -166,9 +166,10 @@ def _albedo_sums(NoV: float, roughness: float, g_term: str, n_u: int, n_phi: int
     g_vis = dr.select((NoL > 0) & (VoH > 0), G * VoH / (ct * nv), 0.0)
     Fc = dr.clip(1 - VoH, 0, 1)
     Fc2 = Fc * Fc
-    sums = dr.sum(g_vis), dr.sum(g_vis * (Fc2 * Fc2 * Fc))
-    n = n_u * n_phi
-    return float(sums[0][0]) / n, float(sums[1][0]) / n
+    x0, x1 = g_vis, g_vis * (Fc2 * Fc2 * Fc)
+    dr.eval(x0, x1)
+    # summed by numpy: the same order whatever drjit's thread count (its own reduction splits by threads)
+    return float(np.mean(np.asarray(x0))), float(np.mean(np.asarray(x1)))
 
 
 @lru_cache(maxsize=4096)
