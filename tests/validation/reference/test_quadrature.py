@@ -50,7 +50,8 @@ def test_specular_albedo_is_memoised_by_view_and_roughness_only():
 @pytest.mark.parametrize("g_term", ["separable", "masking_only"])
 @pytest.mark.parametrize("NoV, roughness", [(1.0, 0.02), (0.5, 0.4), (0.0871557, 0.05), (0.05, 1.0), (0.3, 0.0)])
 def test_albedo_kernel_sums_the_numpy_grid(NoV, roughness, g_term):
-    """The drjit float64 kernel sums the very grid :func:`_lobe` states in numpy: equal to summation order."""
+    """The drjit float64 kernel evaluates the very grid :func:`_lobe` states in numpy: equal to float64 rounding
+    (drjit's and numpy's sine and square root may differ in the last bit)."""
     import numpy as np
     from validation.reference import quadrature as Q
     g_vis, Fc = Q._lobe(NoV, roughness, g_term, 512, 128)
