@@ -1,8 +1,12 @@
 """Shared fixtures: the project's env maps and small synthetic ones."""
-from pathlib import Path
+import os
 
-import numpy as np
-import pytest
+os.environ["OPENBLAS_NUM_THREADS"] = "1"  # before numpy loads, as in decorval's own processes (validation/__init__)
+
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 ENVMAPS = ROOT / "scenes" / "envmaps"

@@ -24,8 +24,10 @@ relative, as the lights now square the roughness in float32; the images not at a
 of the dual paraboloid came from its precomputed resampling operator (the same weights summed in
 another order: the real-time values moved by at most 1.6e-7 relative, the GT and exact values not);
 and when the split-sum step's albedo quadrature was evaluated in a float64 drjit kernel (the ladder's
-values moved by at most 2.4e-16 relative, their marginal errors by 1.4e-13). The suite pins
-``dp.supersample = 4``, the default when these values were written, so that they stand.
+values moved by at most 2.4e-16 relative, their marginal errors by 1.4e-13); and when numpy's BLAS was held
+to one thread, so that its dot products are summed in one order on every machine (the display exposure
+and the values derived from it moved by at most 3e-13 relative). The suite pins ``dp.supersample = 4``,
+the default when these values were written, so that they stand.
 """
 import json
 import subprocess
