@@ -54,6 +54,9 @@ EXIT_BROKEN_PIPE = 141
 #: device): EX_IOERR of sysexits.h.
 EXIT_IO = 74
 _IO_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EIO}
+#: Exit status when the Dask scheduler went away mid-run (the journal keeps what came back; rerun to resume):
+#: EX_TEMPFAIL of sysexits.h.
+EXIT_CLUSTER_LOST = 75
 #: Exit status of a bug (an unexpected exception): EX_SOFTWARE of sysexits.h.
 EXIT_INTERNAL = 70
 #: One module per sub-command, each with ``add_parser(sub)`` and ``main(args)``.
@@ -198,10 +201,14 @@ def _main(argv) -> int:
               file=sys.stderr)
         return EXIT_IO
     except Exception as exc:
+        from ..run.cluster import ClusterLost
         from ..run.runner import NonFiniteResults
         interrupt = _interrupt_in(exc)
         if interrupt is not None:
             return _interrupted(interrupt)
+        if isinstance(exc, ClusterLost):
+            print(f"decorval: error: {exc}", file=sys.stderr)
+            return EXIT_CLUSTER_LOST
         if not isinstance(exc, NonFiniteResults):
             return internal_error(exc, args)
         print(f"decorval: error: {exc}", file=sys.stderr)

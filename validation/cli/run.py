@@ -9,10 +9,12 @@ exact reference is a bug to find before the errors are read, as NaN is.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import sys
 
 from ..config.bounds import MAX_SEED
+from ..io.errors import InputError
 from .common import add_gt_cache_args, add_set_arg, bounded, cache_line, gt_cache
 
 
@@ -33,7 +35,36 @@ def add_parser(sub) -> None:
     add_gate_args(r)
     add_set_arg(r)
     add_gt_cache_args(r)
+    add_cluster_args(r)
     r.set_defaults(func=main)
+
+
+def add_cluster_args(r) -> None:
+    from ..run.cluster import MAX_THREADS, MAX_WORKERS
+    g = r.add_argument_group("on a Dask cluster (default: serial, in this process)")
+    g.add_argument("--workers", type=bounded(1, MAX_WORKERS, integer=True), default=None, metavar="N",
+                   help="start a local Dask cluster of N worker processes (loopback only) and run the cases there")
+    g.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run the cases on the workers of a running Dask scheduler (tcp:// or tls://)")
+    g.add_argument("--threads", type=bounded(1, MAX_THREADS, integer=True), default=1, metavar="N",
+                   help="drjit threads per worker (default 1)")
+    for key, what in (("ca", "the CA certificate"), ("cert", "this client's certificate"), ("key", "its private key")):
+        g.add_argument(f"--tls-{key}", metavar="PEM", default=None, help=f"TLS to --scheduler: {what}")
+
+
+def cluster_of(args):
+    """The :class:`validation.run.cluster.Cluster` of ``--workers``/``--scheduler``, or None (serial)."""
+    tls = {k: getattr(args, f"tls_{k}") for k in ("ca", "cert", "key")}
+    if any(tls.values()) and not all(tls.values()):
+        raise InputError("--tls-ca, --tls-cert and --tls-key go together: name all three, or none")
+    if any(tls.values()) and args.scheduler is None:
+        raise InputError("--tls-ca/--tls-cert/--tls-key are for --scheduler (a local cluster listens on the loopback)")
+    if args.scheduler is not None and args.scheduler.strip().lower().startswith("tls://") and not all(tls.values()):
+        raise InputError(f"--scheduler {args.scheduler}: a tls:// scheduler needs --tls-ca, --tls-cert and --tls-key")
+    if args.workers is None and args.scheduler is None:
+        return None
+    from ..run.cluster import Cluster
+    return Cluster(args.workers, args.scheduler, args.threads, tls if all(tls.values()) else None)
 
 
 def main(args) -> int:
@@ -53,7 +84,12 @@ def main(args) -> int:
     cases = suite.cases()
     print(f"decorval: suite {suite.name!r}: {len(cases)} cases, GT {suite.spp} spp; writing {out}/", file=sys.stderr)
     cache = gt_cache(args)
-    data = run_suite(suite, out, progress=None if args.quiet else sys.stderr, gt_cache=cache, resume=not args.fresh)
+    cluster = cluster_of(args)
+    with cluster if cluster is not None else contextlib.nullcontext():
+        if cluster is not None:
+            print(f"decorval: cases on {cluster.describe()}", file=sys.stderr)
+        data = run_suite(suite, out, progress=None if args.quiet else sys.stderr, gt_cache=cache,
+                         resume=not args.fresh, cluster=cluster)
     cache_line(cache)
     status = 0
     if args.baseline is not None:  # before the report, which links the diff

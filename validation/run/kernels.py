@@ -80,6 +80,27 @@ class KernelCounter:
             counts["unaligned"] += not self._aligned[key]
         counts["distinct"] = len(hashes)
 
+    def export(self) -> dict:
+        """What this counter saw, summed over its phases, as plain data for another process's :meth:`merge`
+        (a Dask worker's task sends it back with its record)."""
+        self.drain()
+        counts = dict.fromkeys(FIELDS, 0)
+        for v in self._counts.values():
+            for k in FIELDS:
+                counts[k] += v[k]
+        return {"counts": counts, "hashes": sorted(set().union(*self._hashes.values())) if self._hashes else []}
+
+    def merge(self, exported: dict) -> None:
+        """Add another process's :meth:`export` to the current phase (its distinct kernels by hash)."""
+        self.drain()
+        counts = self._counts.setdefault(self._phase, dict.fromkeys(FIELDS, 0))
+        hashes = self._hashes.setdefault(self._phase, set())
+        for k in FIELDS:
+            if k != "distinct":
+                counts[k] += exported["counts"][k]
+        hashes.update(exported["hashes"])
+        counts["distinct"] = len(hashes)
+
     def record(self) -> dict:
         """``{phase: {FIELDS}, "total": {FIELDS}}``; ``total.distinct`` counts each hash once over all phases."""
         self.drain()

@@ -108,10 +108,14 @@ class SuiteRunner:
     """One run of a suite into an output directory (layout: :mod:`validation.records.results` and its schema;
     the records of the cases are built by :mod:`validation.cases` as :mod:`validation.records` types)."""
 
-    def __init__(self, suite: Suite, out_dir, progress=sys.stderr, gt_cache=None, resume: bool = True):
+    def __init__(self, suite: Suite, out_dir, progress=sys.stderr, gt_cache=None, resume: bool = True,
+                 cluster=None):
         """``gt_cache``: a :class:`validation.gt.cache.GTCache` to reuse GT renders from, or None.
-        ``resume``: take the finished cases of an interrupted run in ``out_dir`` (same signature)."""
+        ``resume``: take the finished cases of an interrupted run in ``out_dir`` (same signature).
+        ``cluster``: a :class:`validation.run.cluster.Cluster` whose workers compute the angle cases, or None
+        (in this process)."""
         self.suite = suite
+        self.cluster = cluster
         self.resume = resume
         self.gt_cache = gt_cache
         self.out_dir = Path(out_dir)
@@ -232,6 +236,8 @@ class SuiteRunner:
         at any point leaves every finished case in it."""
         cases = self.suite.cases()
         rewrite_jsonl(self.journal_path, [done[c.key] for c in cases if c.key in done])
+        if self.cluster is not None:
+            return self._angle_cases_on_cluster(cases, done, t_start)
         last_write = time.perf_counter()
         for i, case in enumerate(cases):
             record = done.get(case.key)
@@ -246,6 +252,32 @@ class SuiteRunner:
                 write_json(self.results_path, self.data)
                 last_write = time.perf_counter()
             _progress.case_line(self.progress, i + 1, len(cases), record, time.perf_counter() - t_start)
+
+    def _angle_cases_on_cluster(self, cases: list, done: dict, t_start: float) -> None:
+        """:meth:`run_angle_cases` on the cluster's workers (:func:`validation.run.tasks.angle_record`): each
+        record goes to the journal as it comes back; ``cases`` are in the suite's order at the end."""
+        from .cluster import angle_records
+        for case in cases:  # the env maps' records, in the order a serial run makes them
+            self.angle.ensure_env(case.envmap)
+        todo = [i for i, c in enumerate(cases) if c.key not in done]
+        by_key = dict(done)
+        self.data["cases"] = [done[c.key] for c in cases if c.key in done]
+        last_write = time.perf_counter()
+        for index, record, cache, kernels in angle_records(self.cluster, self.suite, todo, self.gt_cache,
+                                                           self._signature):
+            append_jsonl(self.journal_path, record)
+            by_key[cases[index].key] = record
+            self.data["cases"].append(record)
+            if self.gt_cache is not None:
+                self.gt_cache.hits, self.gt_cache.misses, self.gt_cache.damaged = (
+                    a + b for a, b in zip((self.gt_cache.hits, self.gt_cache.misses, self.gt_cache.damaged), cache))
+            self.kernels.merge(kernels)
+            if time.perf_counter() - last_write > RESULTS_WRITE_INTERVAL:
+                write_json(self.results_path, self.data)
+                last_write = time.perf_counter()
+            _progress.case_line(self.progress, len(self.data["cases"]), len(cases), record,
+                                time.perf_counter() - t_start)
+        self.data["cases"] = [by_key[c.key] for c in cases]
 
     def image_cases(self) -> list:
         """The suite's image cases (decor x envmap x view), envmap-major, with each decor's spec."""
@@ -313,6 +345,7 @@ class SuiteRunner:
                                    f"(first: {bad[0]}); they are listed under non_finite")
 
 
-def run_suite(suite: Suite, out_dir, progress=sys.stderr, gt_cache=None, resume: bool = True) -> dict:
-    """Run every case of ``suite`` into ``out_dir`` (resuming an interrupted run there); return the results."""
-    return SuiteRunner(suite, out_dir, progress, gt_cache, resume).run()
+def run_suite(suite: Suite, out_dir, progress=sys.stderr, gt_cache=None, resume: bool = True, cluster=None) -> dict:
+    """Run every case of ``suite`` into ``out_dir`` (resuming an interrupted run there); return the results.
+    ``cluster``: a :class:`validation.run.cluster.Cluster` to compute the angle cases on, or None."""
+    return SuiteRunner(suite, out_dir, progress, gt_cache, resume, cluster).run()
