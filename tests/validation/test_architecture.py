@@ -113,7 +113,7 @@ def test_the_gt_cache_keys_on_every_model_module_the_gt_imports():
     g = grimp.build_graph("validation", "realtime_model")
     used = {d for m in g.modules if m.startswith("validation.gt") for d in g.find_modules_directly_imported_by(m)
             if d.startswith("realtime_model")}
-    files = {f"{m.replace('.', '/')}.py" for m in used}
+    files = {"realtime_model/__init__.py" if m == "realtime_model" else f"{m.replace('.', '/')}.py" for m in used}
     assert files - {"realtime_model/__init__.py"} <= set(GT_MODEL_MODULES), files - set(GT_MODEL_MODULES)
 
 

@@ -180,6 +180,8 @@ def _main(argv) -> int:
     previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)} if main_thread else {}
     _SIGNALS.clear()
     try:
+        if getattr(args, "gt_variant", None):  # read when Mitsuba loads (validation.gt.variant)
+            os.environ["DECORVAL_GT_VARIANT"] = args.gt_variant
         _import_native(args.command)
         return args.func(args)
     except KeyboardInterrupt as exc:

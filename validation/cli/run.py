@@ -36,6 +36,9 @@ def add_parser(sub) -> None:
     add_set_arg(r)
     add_gt_cache_args(r)
     add_cluster_args(r)
+    r.add_argument("--gt-variant", choices=("llvm_ad_rgb", "cuda_ad_rgb"), default=None,
+                   help="Mitsuba variant of the GT renders: llvm_ad_rgb (the CPU, default) or cuda_ad_rgb (an NVIDIA "
+                        "GPU; the real-time model then runs on drjit's CUDA backend too)")
     r.set_defaults(func=main)
 
 

@@ -2,7 +2,8 @@
 
 The key of a render is the SHA-256 of a canonical JSON document holding the render's own plain data
 (:meth:`validation.gt.scene.AngleRender.key_doc`, :func:`validation.gt.image_scene.image_key_doc`:
-the env map's *content* hash and rotation, BSDF, lights, view, spp, film, seed) and the GT code
+the env map's *content* hash and rotation, BSDF, lights, view, spp, film, seed), the Mitsuba variant
+(:data:`validation.gt.variant.VARIANT`: a GPU's GT is not the CPU's to the bit) and the GT code
 (:func:`code_digest`: the sources of :mod:`validation.gt`, the EXR reader, the
 :data:`GT_MODEL_MODULES` of :mod:`realtime_model` that the GT imports, and the mitsuba, drjit and
 numpy versions).
@@ -85,7 +86,8 @@ class GTCache:
 
     def key(self, doc: dict) -> str:
         """The key of a render described by the plain document ``doc``, with the GT code's digest."""
-        full = {"format": FORMAT_VERSION, "code": code_digest(), **plain(doc)}
+        from .variant import VARIANT  # a GPU's GT is not the CPU's to the bit
+        full = {"format": FORMAT_VERSION, "code": code_digest(), "variant": VARIANT, **plain(doc)}
         return _sha(json.dumps(full, sort_keys=True).encode())
 
     def _path(self, key: str, suffix: str) -> Path:

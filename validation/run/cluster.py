@@ -49,12 +49,19 @@ class WorkerSetup(_WorkerPlugin):
 
     name = "decorval-setup"
 
-    def __init__(self, threads: int = 1):
+    def __init__(self, threads: int = 1, variant: str | None = None):
+        from ..gt.variant import VARIANT
         self.threads = int(threads)
+        self.variant = variant or VARIANT
 
     def setup(self, worker=None):
+        from ..gt.variant import ENV_VAR
+        os.environ[ENV_VAR] = self.variant  # before this process first loads Mitsuba
         from realtime_model._dr import dr
         from ..gt import plugins
+        from ..gt.variant import VARIANT
+        if VARIANT != self.variant:
+            raise RuntimeError(f"this worker renders GT with {VARIANT}, the run asks for {self.variant}: start it anew")
         dr.set_thread_count(self.threads)
         plugins.register()
 
@@ -82,7 +89,7 @@ def local_cluster(workers: int, threads: int = 1):
                           "distributed.scheduler.allowed-failures": 3}):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host=LOOPBACK,
                             dashboard_address=None, worker_dashboard_address=None, silence_logs=logging.ERROR,
-                            env={"DECORVAL_BACKEND": os.environ.get("DECORVAL_BACKEND", "llvm")})
+                            env={k: os.environ[k] for k in ("DECORVAL_BACKEND", "DECORVAL_GT_VARIANT") if k in os.environ})
 
 
 class Cluster:
