@@ -83,6 +83,16 @@ def error_png(gt: np.ndarray, rt: np.ndarray, limit: float = 0.25) -> bytes:
     return png_bytes(np.round(255 * rgba[..., :3]).astype(np.uint8))
 
 
+def suite_image_cases(suite) -> list:
+    """A suite's image cases (decor x envmap x view), envmap-major, each with its decor's spec."""
+    from .decor import decor_maps
+    from .views import named_views
+    im = suite.images
+    views = named_views()
+    maps = {d.name: decor_maps(d) for d in im.decors}
+    return [(ImageCase(maps[d.name], e, views[v]), d) for e in im.envmaps for d in im.decors for v in im.views]
+
+
 def image_seed(suite, case: ImageCase) -> int:
     """The GT seed of an image case of ``suite`` (:meth:`validation.config.specs.Suite.seed_key`)."""
     return case_seed("image", *suite.seed_key(*case.key))

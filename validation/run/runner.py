@@ -256,67 +256,74 @@ class SuiteRunner:
     def _angle_cases_on_cluster(self, cases: list, done: dict, t_start: float) -> None:
         """:meth:`run_angle_cases` on the cluster's workers (:func:`validation.run.tasks.angle_record`): each
         record goes to the journal as it comes back; ``cases`` are in the suite's order at the end."""
-        from .cluster import angle_records
         for case in cases:  # the env maps' records, in the order a serial run makes them
             self.angle.ensure_env(case.envmap)
-        todo = [i for i, c in enumerate(cases) if c.key not in done]
-        by_key = dict(done)
         self.data["cases"] = [done[c.key] for c in cases if c.key in done]
+        by_key = self._on_cluster("angle", cases, done, self.journal_path, self.data["cases"], t_start)
+        self.data["cases"] = [by_key[c.key] for c in cases]
+
+    def _on_cluster(self, kind: str, cases: list, done: dict, journal: Path, shown: list, t_start: float) -> dict:
+        """The records of ``cases`` (angle cases, or ``(ImageCase, spec)`` pairs) by key: ``done`` ones as they
+        are, the others computed by the workers (:mod:`.cluster`), each appended to ``journal`` and ``shown``
+        (the list results.json holds meanwhile) as it comes back."""
+        from .cluster import records_on
+        keys = [c.key if kind == "angle" else c[0].key for c in cases]
+        todo = [i for i, k in enumerate(keys) if k not in done]
+        by_key = dict(done)
         last_write = time.perf_counter()
-        for index, record, cache, kernels in angle_records(self.cluster, self.suite, todo, self.gt_cache,
-                                                           self._signature):
-            append_jsonl(self.journal_path, record)
-            by_key[cases[index].key] = record
-            self.data["cases"].append(record)
+        for index, record, cache, kernels in records_on(self.cluster, kind, self.suite, todo, self.gt_cache,
+                                                        self._signature, self.out_dir):
+            append_jsonl(journal, record)
+            by_key[keys[index]] = record
+            shown.append(record)
             if self.gt_cache is not None:
-                self.gt_cache.hits, self.gt_cache.misses, self.gt_cache.damaged = (
-                    a + b for a, b in zip((self.gt_cache.hits, self.gt_cache.misses, self.gt_cache.damaged), cache))
+                c = self.gt_cache
+                c.hits, c.misses, c.damaged = (a + b for a, b in zip((c.hits, c.misses, c.damaged), cache))
             self.kernels.merge(kernels)
-            if time.perf_counter() - last_write > RESULTS_WRITE_INTERVAL:
+            if kind == "image" or time.perf_counter() - last_write > RESULTS_WRITE_INTERVAL:
                 write_json(self.results_path, self.data)
                 last_write = time.perf_counter()
-            _progress.case_line(self.progress, len(self.data["cases"]), len(cases), record,
-                                time.perf_counter() - t_start)
-        self.data["cases"] = [by_key[c.key] for c in cases]
+            line = _progress.case_line if kind == "angle" else _progress.image_line
+            line(self.progress, len(shown), len(cases), record, time.perf_counter() - t_start)
+        return by_key
 
     def image_cases(self) -> list:
         """The suite's image cases (decor x envmap x view), envmap-major, with each decor's spec."""
-        from ..cases.decor import decor_maps
-        from ..cases.image import ImageCase
-        from ..cases.views import named_views
-        im = self.suite.images
-        views = named_views()
-        maps = {d.name: decor_maps(d) for d in im.decors}
-        return [(ImageCase(maps[d.name], e, views[v]), d) for e in im.envmaps for d in im.decors for v in im.views]
+        from ..cases.image import suite_image_cases
+        return suite_image_cases(self.suite)
 
     def run_images(self, done: dict, t_start: float) -> None:
         """Render and score every image case; each is saved (``images.jsonl``, results.json) when done."""
-        from realtime_model.off_axis import Screen
-
-        from ..cases.image import image_seed, run_image_case
+        from .tasks import image_record
         im = self.suite.images
-        screen = Screen.table(*im.table_size_m)
         cases = self.image_cases()
         self.data["images"] = []
         journal = self.out_dir / "images.jsonl"
         done = {k: r for k, r in done.items() if all((self.out_dir / f).exists() for f in r["files"].values())}
         rewrite_jsonl(journal, [done[c.key] for c, _ in cases if c.key in done])  # as run_angle_cases does
-        for i, (case, spec) in enumerate(cases):
-            env = case.envmap
-            pre = self.angle.harness.precomputed(env)
-            cond = spec.physical_conductor
-            phys = self.suite.physical and (cond is not None or float(case.decor.metallic.max()) == 0.0)
-            rec = done.get(case.key)
-            if rec is None:
-                rec = run_image_case(case, screen, im.width, im.spp, image_seed(self.suite, case), pre,
-                                     self.angle.display_exposure(env), self.out_dir, self.gt_cache, phys, cond)
-                append_jsonl(journal, rec)
-            self.data["images"].append(rec)
-            self.kernels.drain()
-            self.data["images_noise"] = images_noise(self.data["images"], im.spp, im.noise_target)
-            write_json(self.results_path, self.data)
-            _progress.image_line(self.progress, i + 1, len(cases), rec, time.perf_counter() - t_start)
+        if self.cluster is not None:
+            records = self._on_cluster("image", cases, done, journal, self.data["images"], t_start)
+        else:
+            records = {}
+            for case, spec in cases:
+                rec = done.get(case.key)
+                if rec is None:
+                    rec = image_record(self.angle, case, spec, self.out_dir)
+                    append_jsonl(journal, rec)
+                records[case.key] = rec
+                self._image_done(rec, len(cases), t_start)
+        self.data["images"] = [records[c.key] for c, _ in cases]
+        self.data["images_noise"] = images_noise(self.data["images"], im.spp, im.noise_target)
+        write_json(self.results_path, self.data)
         _progress.images_noise_warning(self.data["images_noise"])
+
+    def _image_done(self, rec: dict, total: int, t_start: float) -> None:
+        self.data["images"].append(rec)
+        self.kernels.drain()
+        im = self.suite.images
+        self.data["images_noise"] = images_noise(self.data["images"], im.spp, im.noise_target)
+        write_json(self.results_path, self.data)
+        _progress.image_line(self.progress, len(self.data["images"]), total, rec, time.perf_counter() - t_start)
 
     def finish(self) -> None:
         """Stability checks, summaries, the GT noise check and study, the Pareto sweep; NaN is an error."""

@@ -1,7 +1,8 @@
 """The units of work a Dask worker computes (:mod:`.cluster`): plain data in, a case's JSON record out.
 
 A task gets the parsed suite (a frozen dataclass: it pickles), the index of its case in
-``suite.cases()`` (or in the image cases), the GT cache's folder and the run's signature. Each worker
+``suite.cases()`` (or in :func:`validation.cases.image.suite_image_cases`), the GT cache's folder and
+the run's signature; an image case writes its images into the run's folder, a path every worker sees. Each worker
 process keeps one :class:`~validation.cases.angle.AngleCases` per signature, so the precomputation of
 an env map, its exact irradiance and its Monte Carlo sampler are built once per worker, not per task.
 Every random number is seeded from the case itself (:func:`validation.gt.scene.case_seed`), so a record
@@ -30,6 +31,20 @@ def _angle_cases(suite, cache_root, signature: str) -> AngleCases:
     return _STATE["cases"]
 
 
+def image_record(angle: AngleCases, case, spec, out_dir) -> dict:
+    """The record of one image case (:func:`validation.cases.image.run_image_case`) of ``angle``'s suite, its
+    images written under ``out_dir``: what a serial run and a worker both compute."""
+    from realtime_model.off_axis import Screen
+    from ..cases.image import image_seed, run_image_case
+    suite, env = angle.suite, case.envmap
+    im = suite.images
+    cond = spec.physical_conductor
+    phys = suite.physical and (cond is not None or float(case.decor.metallic.max()) == 0.0)
+    return run_image_case(case, Screen.table(*im.table_size_m), im.width, im.spp, image_seed(suite, case),
+                          angle.harness.precomputed(env), angle.display_exposure(env), out_dir, angle.gt_cache,
+                          phys, cond)
+
+
 def _cache_counts(angle: AngleCases) -> tuple:
     c = angle.gt_cache
     return (0, 0, 0) if c is None else (c.hits, c.misses, c.damaged)
@@ -41,5 +56,19 @@ def angle_record(suite, index: int, cache_root, signature: str):
     before = _cache_counts(angle)
     with KernelCounter() as kc:
         record = angle.record(_STATE["suite_cases"][index])
+    after = _cache_counts(angle)
+    return index, record, tuple(b - a for a, b in zip(before, after)), kc.export()
+
+
+def image_task(suite, index: int, cache_root, signature: str, out_dir: str):
+    """``(index, record, cache (hits, misses, damaged), kernels)`` of the suite's image case ``index``."""
+    from ..cases.image import suite_image_cases
+    angle = _angle_cases(suite, cache_root, signature)
+    if "image_cases" not in _STATE:
+        _STATE["image_cases"] = suite_image_cases(suite)
+    case, spec = _STATE["image_cases"][index]
+    before = _cache_counts(angle)
+    with KernelCounter() as kc:
+        record = image_record(angle, case, spec, out_dir)
     after = _cache_counts(angle)
     return index, record, tuple(b - a for a, b in zip(before, after)), kc.export()

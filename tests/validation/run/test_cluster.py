@@ -1,5 +1,5 @@
 """Suites on a Dask cluster (:mod:`validation.run.cluster`): a 2-process local cluster gives the serial run's
-results to the bit, also when one of its workers is killed mid-run, and a run whose client was killed
+results (angle and image cases) to the bit, also when one of its workers is killed mid-run, and a run whose client was killed
 resumes to them; the local cluster listens on the loopback only; bad cluster options are one line."""
 import json
 import os
@@ -27,7 +27,9 @@ def suite(tmp_path_factory):
     from conftest import OAK, STEEL, _suite_toml
     p = tmp_path_factory.mktemp("cluster") / "s.toml"
     p.write_text(_suite_toml(name="cluster", spp=64, materials=(OAK, STEEL), theta=(0, 40, 75, 85),
-                             phi=(0, 90, 180), top="ladder = true\nphysical = true"))
+                             phi=(0, 90, 180), top="ladder = true\nphysical = true",
+                             extra='[images]\ndecors = ["rusted_metal"]\nenvmaps = ["studio"]\n'
+                                   'views = ["top_light_down", "grazing_80"]\nwidth = 16\nspp = 16\n'))
     return p
 
 
@@ -39,9 +41,9 @@ def serial(suite, tmp_path_factory):
 
 
 def _same(a, b):
-    for key in ("cases", "summary", "gt_noise", "gt_check"):
+    for key in ("cases", "images", "images_noise", "summary", "gt_noise", "gt_check"):
         assert _values(a[key]) == _values(b[key]), key
-    assert len(b["cases"]) == N_CASES and b["finished"] is not None
+    assert len(b["cases"]) == N_CASES and len(b["images"]) == 2 and b["finished"] is not None
 
 
 def _lines(journal: Path) -> int:
