@@ -76,3 +76,26 @@ def test_a_second_run_renders_no_gt(tmp_path, capsys, suite_toml):
     # --no-gt-cache renders again
     assert main(["run", str(suite), "--out", str(tmp_path / "c"), "--no-gt-cache", "--quiet"]) == 0
     assert "GT cache" not in capsys.readouterr().err
+
+
+def _hammer(root: str, worker: int, n: int) -> int:
+    """Write the same entries as another process does, and read them back; the bad reads (none expected)."""
+    cache = C.GTCache(root, progress=None)
+    bad = 0
+    for i in range(n):
+        key = f"{i % 8:02d}" + "ab" * 31
+        cache.put(key, {"value": i % 8, "by": "either"})
+        cache.put_arrays(key + "x", {"gt": np.full((16, 16), float(i % 8))})
+        got, arrays = cache.get(key), cache.get_arrays(key + "x")
+        bad += got != {"value": i % 8, "by": "either"} or arrays is None or not np.all(arrays["gt"] == i % 8)
+    return bad + cache.damaged
+
+
+def test_concurrent_writers_of_the_same_entries_leave_only_whole_ones(tmp_path):
+    """Dask workers share one cache folder: two processes writing and reading the same keys at once only ever
+    see whole entries (each write goes through a temporary file and a rename)."""
+    import multiprocessing as mp
+    with mp.get_context("spawn").Pool(2) as pool:
+        bad = pool.starmap(_hammer, [(str(tmp_path / "c"), w, 300) for w in range(2)])
+    assert bad == [0, 0]
+    assert not list((tmp_path / "c").rglob(".tmp-*"))
