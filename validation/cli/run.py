@@ -62,6 +62,8 @@ def cluster_of(args):
         raise InputError("--tls-ca, --tls-cert and --tls-key go together: name all three, or none")
     if any(tls.values()) and args.scheduler is None:
         raise InputError("--tls-ca/--tls-cert/--tls-key are for --scheduler (a local cluster listens on the loopback)")
+    if args.scheduler is not None and not args.scheduler.strip():
+        raise InputError("--scheduler is empty: name the scheduler's address, e.g. tls://10.0.0.5:8786")
     if args.scheduler is not None and args.scheduler.strip().lower().startswith("tls://") and not all(tls.values()):
         raise InputError(f"--scheduler {args.scheduler}: a tls:// scheduler needs --tls-ca, --tls-cert and --tls-key")
     if args.workers is None and args.scheduler is None:

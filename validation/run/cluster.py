@@ -72,7 +72,8 @@ def _security(tls: dict | None):
     from distributed.security import Security
     for key, path in tls.items():
         if not Path(path).is_file():
-            raise InputError(f"--tls-{key}: {path}: no such file (a PEM certificate or key)")
+            raise InputError(f"--tls-{key}: {path}: {'not a file' if Path(path).exists() else 'no such file'} (a PEM "
+                             f"certificate or key)")
     return Security(tls_ca_file=str(tls["ca"]), tls_client_cert=str(tls["cert"]), tls_client_key=str(tls["key"]),
                     require_encryption=True)
 
@@ -106,13 +107,14 @@ class Cluster:
     def __enter__(self) -> "Cluster":
         from distributed import Client
         self._quiet_logs()
+        security = _security(self.tls)
         try:
             if self.scheduler is None:
                 self.cluster = local_cluster(int(self.workers), self.threads)
                 self.client = Client(self.cluster)
             else:
                 import dask
-                self.client = Client(self.scheduler, security=_security(self.tls),
+                self.client = Client(self.scheduler, security=security,
                                      timeout=dask.config.get("distributed.comm.timeouts.connect"))
         except (OSError, TimeoutError, ValueError) as exc:
             self.close()

@@ -112,6 +112,10 @@ def test_the_local_cluster_listens_on_the_loopback_only():
      "--tls-ca: a: no such file"),
     (["--workers", "0"], "--workers: '0': expected an integer in [1, 256]"),
     (["--scheduler", "tls://127.0.0.1:1"], "a tls:// scheduler needs --tls-ca, --tls-cert and --tls-key"),
+    (["--scheduler", " "], "--scheduler is empty"),
+    (["--scheduler", "notanaddress"], "--scheduler notanaddress: cannot connect (missing port number"),
+    (["--scheduler", "tls://127.0.0.1:1", "--tls-ca", "/dev/null", "--tls-cert", "/dev/null", "--tls-key", "/dev/null"],
+     "error: --tls-ca: /dev/null: not a file (a PEM certificate or key)"),
     (["--scheduler", "tcp://127.0.0.1:9"], "--scheduler tcp://127.0.0.1:9: cannot connect"),
 ])
 def test_bad_cluster_options_are_one_line_and_exit_2(suite, tmp_path, extra, message, capsys, monkeypatch):
