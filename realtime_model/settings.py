@@ -15,7 +15,8 @@ key                        default    meaning
 ``dp.border``              true       texels outside the unit disk hold beyond-horizon directions
 ``dp.mip_levels``          0          mip levels; 0 = the full chain down to 1x1
 ``dp.mip_filter``          solid_angle  ``solid_angle`` (weighted 2x2) or ``box`` (plain 2x2 mean)
-``dp.supersample``         4          lookups of L per texel side when building level 0
+``dp.supersample``         16         lookups of L per texel side when building level 0 (its resampling
+                                     operator: built once, the per-frame cost bounded by its entries)
 ``specular.samples``       32         filtered importance samples per shading point (N)
 ``specular.sequence``      hammersley ``hammersley`` or ``hammersley_rotated`` (per-point rotation)
 ``specular.lod_bias``      1.0        added to the lod (Colbert & Krivanek 2007: +1)
@@ -98,7 +99,7 @@ class DPSettings:
     border: bool = True
     mip_levels: int = 0
     mip_filter: str = "solid_angle"
-    supersample: int = 4
+    supersample: int = 16
 
     def __post_init__(self):
         _int_range("dp.resolution", self.resolution, 1, 8192)
