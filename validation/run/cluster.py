@@ -160,24 +160,34 @@ def _lost(cluster: Cluster, exc: BaseException) -> ClusterLost:
                        f"the finished cases are in the run's journal: run the same command again to resume")
 
 
-def records_on(cluster: Cluster, kind: str, suite, indices: list, gt_cache, signature: str, out_dir):
-    """Yield :mod:`.tasks`' ``(index, record, cache, kernels)`` for each of the suite's angle cases
-    (``kind`` ``"angle"``) or image cases (``"image"``) ``indices`` as the workers finish them (a worker that
-    dies has its tasks rerun by the scheduler; a case that kills workers
-    ``distributed.scheduler.allowed-failures`` times in turn is an error)."""
-    from distributed import as_completed
+def submit(cluster: Cluster, kind: str, suite, indices: list, gt_cache, signature: str, out_dir) -> list:
+    """Send :mod:`.tasks`' work for the suite's angle cases (``kind`` ``"angle"``) or image cases (``"image"``)
+    ``indices`` to the workers; their futures, for :func:`collect`."""
     from distributed.comm.core import CommClosedError
-    from distributed.scheduler import KilledWorker
     from .tasks import angle_record, image_task
     if not indices:
-        return
+        return []
     client = cluster.client
     root = None if gt_cache is None else str(gt_cache.root)
     task, extra = (angle_record, ()) if kind == "angle" else (image_task, (str(out_dir),))
     try:
         shipped = client.scatter(suite, broadcast=True, hash=False)
-        futures = [client.submit(task, shipped, i, root, signature, *extra,
-                                 key=f"decorval-{kind}-{signature[:16]}-{i}", retries=0) for i in indices]
+        return [client.submit(task, shipped, i, root, signature, *extra, key=f"decorval-{kind}-{signature[:16]}-{i}",
+                              retries=0) for i in indices]
+    except (CommClosedError, OSError, TimeoutError, CancelledError) as exc:
+        raise _lost(cluster, exc) from None
+
+
+def collect(cluster: Cluster, futures: list):
+    """Yield each of :func:`submit`'s results, ``(index, record, cache, kernels)``, as its worker finishes it (a
+    worker that dies has its tasks rerun by the scheduler; a case that kills workers
+    ``distributed.scheduler.allowed-failures`` times in turn is an error)."""
+    from distributed import as_completed
+    from distributed.comm.core import CommClosedError
+    from distributed.scheduler import KilledWorker
+    if not futures:
+        return
+    try:
         for future in as_completed(futures):
             if future.status == "error":
                 error = future.exception()

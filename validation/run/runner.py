@@ -256,23 +256,29 @@ class SuiteRunner:
     def _angle_cases_on_cluster(self, cases: list, done: dict, t_start: float) -> None:
         """:meth:`run_angle_cases` on the cluster's workers (:func:`validation.run.tasks.angle_record`): each
         record goes to the journal as it comes back; ``cases`` are in the suite's order at the end."""
-        for case in cases:  # the env maps' records, in the order a serial run makes them
-            self.angle.ensure_env(case.envmap)
+        for env in {c.envmap.name: c.envmap for c in cases}.values():
+            # the maps' resampling operators, built once here (and stored), not once per worker
+            self.angle.harness.precomputed(env)
         self.data["cases"] = [done[c.key] for c in cases if c.key in done]
-        by_key = self._on_cluster("angle", cases, done, self.journal_path, self.data["cases"], t_start)
+        by_key = self._on_cluster("angle", cases, done, self.journal_path, self.data["cases"], t_start,
+                                  lambda: [self.angle.ensure_env(c.envmap) for c in cases])
         self.data["cases"] = [by_key[c.key] for c in cases]
 
-    def _on_cluster(self, kind: str, cases: list, done: dict, journal: Path, shown: list, t_start: float) -> dict:
+    def _on_cluster(self, kind: str, cases: list, done: dict, journal: Path, shown: list, t_start: float,
+                    meanwhile=None) -> dict:
         """The records of ``cases`` (angle cases, or ``(ImageCase, spec)`` pairs) by key: ``done`` ones as they
         are, the others computed by the workers (:mod:`.cluster`), each appended to ``journal`` and ``shown``
-        (the list results.json holds meanwhile) as it comes back."""
-        from .cluster import records_on
+        (the list results.json holds meanwhile) as it comes back. ``meanwhile()`` runs here once the work is
+        sent (the env maps' records: the workers need not wait for them)."""
+        from .cluster import collect, submit
         keys = [c.key if kind == "angle" else c[0].key for c in cases]
         todo = [i for i, k in enumerate(keys) if k not in done]
         by_key = dict(done)
+        futures = submit(self.cluster, kind, self.suite, todo, self.gt_cache, self._signature, self.out_dir)
+        if meanwhile is not None:
+            meanwhile()
         last_write = time.perf_counter()
-        for index, record, cache, kernels in records_on(self.cluster, kind, self.suite, todo, self.gt_cache,
-                                                        self._signature, self.out_dir):
+        for index, record, cache, kernels in collect(self.cluster, futures):
             append_jsonl(journal, record)
             by_key[keys[index]] = record
             shown.append(record)
