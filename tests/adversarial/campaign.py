@@ -71,8 +71,12 @@ class Probe:
     stdin: bytes | None = None
 
 
+OPERATOR_CACHE = "DECORVAL_OPERATOR_CACHE"
+
+
 def probe_env(folder: Path, extra: dict | None = None) -> dict:
-    env = {k: v for k, v in os.environ.items() if not k.startswith("DECORVAL_")}
+    # the resampling operators are functions of the settings alone: the session's (conftest) are shared
+    env = {k: v for k, v in os.environ.items() if not k.startswith("DECORVAL_") or k == OPERATOR_CACHE}
     env.update(HOME=str(folder / "home"), DECORVAL_GT_CACHE=str(folder / "cache"),
                PYTHONPATH=str(ROOT) + os.pathsep + env.get("PYTHONPATH", ""))
     env.update({k: v.replace("{dir}", str(folder)) for k, v in (extra or {}).items()})

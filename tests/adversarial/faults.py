@@ -73,7 +73,8 @@ def command(suite: Path, out: Path) -> list:
 
 
 def env() -> dict:
-    e = {k: v for k, v in os.environ.items() if not k.startswith("DECORVAL_")}
+    # the resampling operators are functions of the settings alone: the session's (conftest) are shared
+    e = {k: v for k, v in os.environ.items() if not k.startswith("DECORVAL_") or k == "DECORVAL_OPERATOR_CACHE"}
     e["PYTHONPATH"] = str(ROOT) + os.pathsep + e.get("PYTHONPATH", "")
     return e
 

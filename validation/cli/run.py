@@ -13,7 +13,7 @@ import contextlib
 import dataclasses
 import sys
 
-from ..config.bounds import MAX_SEED
+from ..config.bounds import MAX_SEED, MAX_THREADS, MAX_WORKERS
 from ..io.errors import InputError
 from .common import add_gt_cache_args, add_set_arg, bounded, cache_line, gt_cache
 
@@ -43,7 +43,6 @@ def add_parser(sub) -> None:
 
 
 def add_cluster_args(r) -> None:
-    from ..run.cluster import MAX_THREADS, MAX_WORKERS
     g = r.add_argument_group("on a Dask cluster (default: serial, in this process)")
     g.add_argument("--workers", type=bounded(1, MAX_WORKERS, integer=True), default=None, metavar="N",
                    help="start a local Dask cluster of N worker processes (loopback only) and run the cases there")

@@ -47,6 +47,8 @@ from __future__ import annotations
 
 MAX_SPP = 2 ** 24
 MAX_SEED = 2 ** 31 - 1
+#: Most worker processes of a local Dask cluster (``--workers``), and most drjit threads per worker (``--threads``).
+MAX_WORKERS, MAX_THREADS = 256, 256
 MAX_THETA_DEG = 89.9
 MAX_TURN_DEG = 360.0
 MAX_COORD_M = 1000.0

@@ -25,12 +25,11 @@ import os
 from concurrent.futures import CancelledError
 from pathlib import Path
 
+from ..config.bounds import MAX_THREADS, MAX_WORKERS
 from ..io.errors import InputError
 
 #: The only interface a local cluster listens on.
 LOOPBACK = "127.0.0.1"
-#: Most worker processes of a local cluster, and most drjit threads per worker.
-MAX_WORKERS, MAX_THREADS = 256, 256
 
 
 class ClusterLost(RuntimeError):

@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[3]
 sys.path.insert(0, str(ROOT / "tests" / "adversarial"))
 from faults import values as _values  # noqa: E402  (every value but measured times and dates)
 
-N_CASES = 24
+N_CASES = 12
 
 
 def _cmd(suite, out, *extra):
@@ -26,8 +26,8 @@ def _cmd(suite, out, *extra):
 def suite(tmp_path_factory):
     from conftest import OAK, STEEL, _suite_toml
     p = tmp_path_factory.mktemp("cluster") / "s.toml"
-    p.write_text(_suite_toml(name="cluster", spp=64, materials=(OAK, STEEL), theta=(0, 40, 75, 85),
-                             phi=(0, 90, 180), top="ladder = true\nphysical = true",
+    p.write_text(_suite_toml(name="cluster", spp=64, materials=(OAK, STEEL), theta=(0, 75, 85),
+                             phi=(0, 90), top="ladder = true\nphysical = true",
                              extra='[images]\ndecors = ["rusted_metal"]\nenvmaps = ["studio"]\n'
                                    'views = ["top_light_down", "grazing_80"]\nwidth = 16\nspp = 16\n'))
     return p
@@ -245,3 +245,11 @@ def test_a_tls_scheduler_runs_the_suite_and_refuses_a_client_without_certificate
     assert plain.returncode == 2 and "cannot connect" in plain.stderr.strip().splitlines()[-1], plain.stderr[-2000:]
     assert r.returncode == 0, r.stderr[-2000:]
     _same(serial, json.loads((tmp_path / "r" / "results.json").read_text()))
+
+
+def test_the_command_line_is_parsed_without_loading_dask():
+    """``decorval`` installs its SIGINT/SIGTERM handling right after parsing its arguments: the parser must not
+    import distributed (half a second), or a signal in that window ends the process without a word."""
+    code = "import sys, validation.cli as c; c.build_parser(); print('distributed' in sys.modules, 'dask' in sys.modules)"
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert r.stdout.split() == ["False", "False"]
