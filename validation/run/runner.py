@@ -112,8 +112,8 @@ class SuiteRunner:
                  cluster=None):
         """``gt_cache``: a :class:`validation.gt.cache.GTCache` to reuse GT renders from, or None.
         ``resume``: take the finished cases of an interrupted run in ``out_dir`` (same signature).
-        ``cluster``: a :class:`validation.run.cluster.Cluster` whose workers compute the angle cases, or None
-        (in this process)."""
+        ``cluster``: a :class:`validation.run.cluster.Cluster` whose workers compute the angle and image cases,
+        or None (in this process)."""
         self.suite = suite
         self.cluster = cluster
         self.resume = resume
@@ -308,6 +308,7 @@ class SuiteRunner:
         done = {k: r for k, r in done.items() if all((self.out_dir / f).exists() for f in r["files"].values())}
         rewrite_jsonl(journal, [done[c.key] for c, _ in cases if c.key in done])  # as run_angle_cases does
         if self.cluster is not None:
+            self.data["images"] = [done[c.key] for c, _ in cases if c.key in done]
             records = self._on_cluster("image", cases, done, journal, self.data["images"], t_start)
         else:
             records = {}
@@ -360,5 +361,5 @@ class SuiteRunner:
 
 def run_suite(suite: Suite, out_dir, progress=sys.stderr, gt_cache=None, resume: bool = True, cluster=None) -> dict:
     """Run every case of ``suite`` into ``out_dir`` (resuming an interrupted run there); return the results.
-    ``cluster``: a :class:`validation.run.cluster.Cluster` to compute the angle cases on, or None."""
+    ``cluster``: a :class:`validation.run.cluster.Cluster` to compute the angle and image cases on, or None."""
     return SuiteRunner(suite, out_dir, progress, gt_cache, resume, cluster).run()

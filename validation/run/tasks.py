@@ -2,8 +2,8 @@
 
 A task gets the parsed suite (a frozen dataclass: it pickles), the index of its case in
 ``suite.cases()`` (or in :func:`validation.cases.image.suite_image_cases`), the GT cache's folder and
-the run's signature; an image case writes its images into the run's folder, a path every worker sees. Each worker
-process keeps one :class:`~validation.cases.angle.AngleCases` per signature, so the precomputation of
+the run's signature; an image case writes its images into the run's folder, a path every worker sees.
+Each worker process keeps one :class:`~validation.cases.angle.AngleCases` per signature, so the precomputation of
 an env map, its exact irradiance and its Monte Carlo sampler are built once per worker, not per task.
 Every random number is seeded from the case itself (:func:`validation.gt.scene.case_seed`), so a record
 does not depend on which worker computed it, or in what order: the results are those of a serial run.
