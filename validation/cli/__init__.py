@@ -181,7 +181,8 @@ def _main(argv) -> int:
     _SIGNALS.clear()
     try:
         if getattr(args, "gt_variant", None):  # read when Mitsuba loads (validation.gt.variant)
-            os.environ["DECORVAL_GT_VARIANT"] = args.gt_variant
+            from ..config.bounds import GT_VARIANT_ENV
+            os.environ[GT_VARIANT_ENV] = args.gt_variant
         _import_native(args.command)
         return args.func(args)
     except KeyboardInterrupt as exc:

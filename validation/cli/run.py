@@ -13,7 +13,7 @@ import contextlib
 import dataclasses
 import sys
 
-from ..config.bounds import MAX_SEED, MAX_THREADS, MAX_WORKERS
+from ..config.bounds import GT_VARIANTS, MAX_SEED, MAX_THREADS, MAX_WORKERS
 from ..io.errors import InputError
 from .common import add_gt_cache_args, add_set_arg, bounded, cache_line, gt_cache
 
@@ -36,7 +36,7 @@ def add_parser(sub) -> None:
     add_set_arg(r)
     add_gt_cache_args(r)
     add_cluster_args(r)
-    r.add_argument("--gt-variant", choices=("llvm_ad_rgb", "cuda_ad_rgb"), default=None,
+    r.add_argument("--gt-variant", choices=GT_VARIANTS, default=None,
                    help="Mitsuba variant of the GT renders: llvm_ad_rgb (the CPU, default) or cuda_ad_rgb (an NVIDIA "
                         "GPU; the real-time model then runs on drjit's CUDA backend too)")
     r.set_defaults(func=main)

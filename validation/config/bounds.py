@@ -49,6 +49,9 @@ MAX_SPP = 2 ** 24
 MAX_SEED = 2 ** 31 - 1
 #: Most worker processes of a local Dask cluster (``--workers``), and most drjit threads per worker (``--threads``).
 MAX_WORKERS, MAX_THREADS = 256, 256
+#: The Mitsuba variants GT is rendered with (the CPU, an NVIDIA GPU), and the variable naming the one in use
+#: (``decorval run --gt-variant``; read by :mod:`validation.gt.variant` when Mitsuba loads).
+GT_VARIANTS, GT_VARIANT_ENV = ("llvm_ad_rgb", "cuda_ad_rgb"), "DECORVAL_GT_VARIANT"
 MAX_THETA_DEG = 89.9
 MAX_TURN_DEG = 360.0
 MAX_COORD_M = 1000.0

@@ -14,10 +14,8 @@ import os
 
 from realtime_model import BackendError, ensure_llvm
 
-#: Environment variable naming the GT's Mitsuba variant (``decorval run --gt-variant``).
-ENV_VAR = "DECORVAL_GT_VARIANT"
-#: The variants decorval renders GT with: the CPU (LLVM JIT) and an NVIDIA GPU (CUDA), both RGB.
-VARIANTS = ("llvm_ad_rgb", "cuda_ad_rgb")
+from ..config.bounds import GT_VARIANT_ENV as ENV_VAR, GT_VARIANTS as VARIANTS
+
 #: The Mitsuba variant of all GT renders of this process.
 VARIANT = os.environ.get(ENV_VAR, "").strip() or VARIANTS[0]
 if VARIANT not in VARIANTS:

@@ -25,7 +25,7 @@ import os
 from concurrent.futures import CancelledError
 from pathlib import Path
 
-from ..config.bounds import MAX_THREADS, MAX_WORKERS
+from ..config.bounds import GT_VARIANT_ENV, MAX_THREADS, MAX_WORKERS
 from ..io.errors import InputError
 
 #: The only interface a local cluster listens on.
@@ -89,7 +89,7 @@ def local_cluster(workers: int, threads: int = 1):
                           "distributed.scheduler.allowed-failures": 3}):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host=LOOPBACK,
                             dashboard_address=None, worker_dashboard_address=None, silence_logs=logging.ERROR,
-                            env={k: os.environ[k] for k in ("DECORVAL_BACKEND", "DECORVAL_GT_VARIANT") if k in os.environ})
+                            env={k: os.environ[k] for k in ("DECORVAL_BACKEND", GT_VARIANT_ENV) if k in os.environ})
 
 
 class Cluster:
