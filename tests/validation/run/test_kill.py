@@ -1,5 +1,6 @@
 """Runs killed at random points (SIGKILL, SIGINT, SIGTERM; in the resume window too) end, once resumed, as an
-uninterrupted run (:mod:`faults` in ``tests/adversarial``): two trials by default, twenty nightly."""
+uninterrupted run (:mod:`faults` in ``tests/adversarial``): one trial (of one or two kills) by default, twenty
+nightly."""
 import random
 import sys
 from pathlib import Path
@@ -15,11 +16,10 @@ def whole(tmp_path_factory):
     return faults.reference(tmp_path_factory.mktemp("faults"))
 
 
-def test_two_random_kills_resume_to_the_uninterrupted_results(whole, tmp_path):
-    rng = random.Random(7)
-    for i in range(2):
-        rec = faults.trial(*whole, tmp_path / f"t{i}", rng)
-        assert not rec["problems"], rec
+def test_two_kills_resume_to_the_uninterrupted_results(whole, tmp_path):
+    rec = faults.trial(*whole, tmp_path / "t0", random.Random(11))  # SIGINT among the image cases, then a kill
+    # in the resume window
+    assert len(rec["kills"]) == 2 and not rec["problems"], rec
 
 
 @pytest.mark.nightly
