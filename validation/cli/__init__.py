@@ -9,6 +9,8 @@ Sub-commands::
     decorval baseline accept RUN_DIR       keep a run as its suite's baseline (reports/baselines/SUITE)
     decorval report RESULTS.json [--out]   rebuild the HTML report from a results file
     decorval sh ENVMAP.exr [--json]        order-3 SH coefficients of an env map
+    decorval export ENVMAP.exr --out DIR [--format gltf,filament,unity,decorval] [--set KEY=VALUE ...]
+                                           the model's SH, LUT and dual paraboloid in engine formats
     decorval sweep SUITE.toml --vary KEY=V1,V2 [--vary ...] --out DIR
                                            error vs measured cost of every combination; Pareto plot
     decorval tune SUITE.toml --target 'p95_rel_error<=0.02' --vary ... --out DIR
@@ -42,7 +44,7 @@ import threading
 from realtime_model import BackendError  # no drjit import: safe before the libLLVM check
 
 from ..io.errors import InputError
-from . import baseline, bench, compare, decompose, report, run, sh, sweep
+from . import baseline, bench, compare, decompose, export, report, run, sh, sweep
 from .common import Parser
 
 EXIT_BAD_INPUT = 2
@@ -60,7 +62,7 @@ EXIT_CLUSTER_LOST = 75
 #: Exit status of a bug (an unexpected exception): EX_SOFTWARE of sysexits.h.
 EXIT_INTERNAL = 70
 #: One module per sub-command, each with ``add_parser(sub)`` and ``main(args)``.
-COMMANDS = (run, compare, baseline, report, sh, sweep, bench, decompose)
+COMMANDS = (run, compare, baseline, report, sh, export, sweep, bench, decompose)
 
 
 def build_parser() -> argparse.ArgumentParser:

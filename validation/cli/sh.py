@@ -28,9 +28,9 @@ def main(args) -> int:
     from realtime_model import envmap, sh_irradiance
     L = sh_irradiance.sh_project(envmap.Equirect.from_array(rgb, args.rotation_deg))
     if args.json:
+        from ..engine.sh import decorval_document
         from ..io.files import json_text
-        print(json_text({"order": sh_irradiance.SH_ORDER, "index": [list(i) for i in sh_irradiance.SH_INDEX],
-                         "coefficients": [[float(v) for v in row] for row in L]}))
+        print(json_text(decorval_document(L)))
     else:
         print(f"# {path}: SH coefficients L_lm (order {sh_irradiance.SH_ORDER}), RGB")
         for (l, m), row in zip(sh_irradiance.SH_INDEX, L):

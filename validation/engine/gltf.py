@@ -1,0 +1,143 @@
+r"""A minimal glTF 2.0 file with ``EXT_lights_image_based``: the SH and the prefiltered specular cube.
+
+The extension (KhronosGroup/glTF, ``extensions/2.0/Vendor/EXT_lights_image_based``) holds one light:
+``irradianceCoefficients`` (:mod:`.sh`, ``gltf``), ``specularImageSize`` and ``specularImages``,
+N mips x 6 faces (+X, -X, +Y, -Y, +Z, -Z), mip k of side ``size >> k`` for roughness k / (N - 1)
+("evenly over roughness 0 to 1"), the last one at least 16 texels. Each texel holds the model's own
+prefiltered radiance :math:`\tilde L(d, r)` (:func:`realtime_model.split_sum.prefiltered_radiance`,
+n = v = d, with the settings' filtered importance sampling of the dual paraboloid) at the texel's
+direction d, in the glTF frame (:mod:`.frames`).
+
+Faces follow OpenGL's cube map table (major axis, then s_c, t_c: +X (-z, -y), -X (+z, -y), +Y (+x, +z),
+-Y (+x, -z), +Z (+x, -y), -Z (-x, -y)), with image row i at t = (i + 1/2)/size and column j at
+s = (j + 1/2)/size: the image as a GL cube map samples it, i.e. flipped from the viewed-from-inside
+picture, as the extension asks. The PNG faces are RGBD (the extension's HDR packing, Babylon.js's
+``toRGBD``: D = floor(max(255 / max(r, g, b), 1)) / 255, RGB = (colour D)^(1/2.2), 8 bits each);
+RGBD holds values up to 255, to 8 bits from 1 up (below 1, D = 1 and the precision falls with the value), so
+the light's ``intensity`` is the largest texel / 255 and the stored values are divided by it (the
+irradiance coefficients too): texels within 1/255 of the largest keep about 0.6 %. Each face is also written as
+float32 EXR beside it (``cube/``), which holds the values themselves. KTX2 is not written: no
+maintained KTX2 writer installs here (``pyktx`` builds only against a system libktx).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..io.exr import write_exr_rgb
+from ..io.files import atomic_write
+from ..io.png import png_bytes
+from . import frames, sh
+
+FACES = ("px", "nx", "py", "ny", "pz", "nz")
+#: The smallest mip of the specular cube (the extension's "say, 16x16" for roughness 1).
+MIN_MIP = 16
+#: RGBD's largest value (Babylon's ``rgbdMaxRange``).
+RGBD_MAX = 255.0
+
+
+def face_directions(face: int, size: int) -> np.ndarray:
+    """Unit directions ``(size, size, 3)`` of the texel centres of cube face ``face`` (0..5, +X..-Z)."""
+    c = 2.0 * (np.arange(size) + 0.5) / size - 1.0
+    tc, sc = np.meshgrid(c, c, indexing="ij")  # row i <-> t, column j <-> s
+    one = np.ones_like(sc)
+    d = [np.stack([one, -tc, -sc], -1), np.stack([-one, -tc, sc], -1), np.stack([sc, one, tc], -1),
+         np.stack([sc, -one, -tc], -1), np.stack([sc, -tc, one], -1), np.stack([-sc, -tc, -one], -1)][face]
+    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def cube_taps(d: np.ndarray, N: int) -> tuple:
+    """The bilinear taps of directions ``(M, 3)`` on an N x N cube: ``face, (i0, j0), (i1, j1), fu, fv``.
+
+    The inverse of :func:`face_directions` by OpenGL's selection rule: the face of the major axis, then
+    s = (s_c / |m| + 1) / 2, t = (t_c / |m| + 1) / 2; clamped to the face's edge texels."""
+    d = np.asarray(d, dtype=np.float64)
+    x, y, z = d[:, 0], d[:, 1], d[:, 2]
+    ax, ay, az = np.abs(x), np.abs(y), np.abs(z)
+    face = np.where((ax >= ay) & (ax >= az), np.where(x >= 0, 0, 1),
+                    np.where(ay >= az, np.where(y >= 0, 2, 3), np.where(z >= 0, 4, 5)))
+    table = {0: (-z, -y, ax), 1: (z, -y, ax), 2: (x, z, ay), 3: (x, -z, ay), 4: (x, -y, az), 5: (-x, -y, az)}
+    sc, tc, ma = np.zeros_like(x), np.zeros_like(x), np.ones_like(x)
+    for f, (s_f, t_f, m_f) in table.items():
+        sel = face == f
+        sc[sel], tc[sel], ma[sel] = s_f[sel], t_f[sel], m_f[sel]
+    u = np.clip((sc / ma + 1.0) * 0.5 * N - 0.5, 0.0, N - 1.0)
+    v = np.clip((tc / ma + 1.0) * 0.5 * N - 0.5, 0.0, N - 1.0)
+    j0, i0 = np.floor(u).astype(int), np.floor(v).astype(int)
+    return face, (i0, j0), (np.minimum(i0 + 1, N - 1), np.minimum(j0 + 1, N - 1)), u - j0, v - i0
+
+
+def sample_cube(faces: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Bilinear lookup of ``faces`` ``(6, N, N, 3)`` at directions ``(M, 3)`` (:func:`cube_taps`)."""
+    face, (i0, j0), (i1, j1), fu, fv = cube_taps(d, faces.shape[1])
+    fu, fv = fu[:, None], fv[:, None]
+    top = faces[face, i0, j0] * (1 - fu) + faces[face, i0, j1] * fu
+    bottom = faces[face, i1, j0] * (1 - fu) + faces[face, i1, j1] * fu
+    return top * (1 - fv) + bottom * fv
+
+
+def prefiltered_cube(dp, size: int, specular) -> list:
+    """The specular mips ``[(6, size >> k, size >> k, 3) float64, ...]`` down to :data:`MIN_MIP`, glTF frame.
+
+    Mip k is the model's prefiltered radiance for roughness k / (N - 1) at every texel direction
+    (``specular``: :class:`realtime_model.settings.SpecularSettings`)."""
+    from realtime_model._dr import Array3f
+    from realtime_model.split_sum import prefiltered_radiance
+    n_mips = max(1, int(math.log2(size // MIN_MIP)) + 1) if size >= MIN_MIP else 1
+    to_decorval = frames.FRAMES["gltf"].T
+    mips = []
+    for k in range(n_mips):
+        r = size >> k
+        d = np.concatenate([face_directions(f, r).reshape(-1, 3) for f in range(6)]) @ to_decorval.T
+        rough = k / (n_mips - 1) if n_mips > 1 else 0.0
+        L = prefiltered_radiance(dp, Array3f(*(d[:, i].astype(np.float32) for i in range(3))), rough,
+                                 specular.samples, specular.lod_bias, specular.sequence, specular.lod_formula)
+        mips.append(np.stack([np.asarray(L[c], np.float64) for c in range(3)], -1).reshape(6, r, r, 3))
+    return mips
+
+
+def to_rgbd(rgb: np.ndarray) -> np.ndarray:
+    """Babylon.js's ``toRGBD`` of linear ``rgb`` ``(..., 3)`` in [0, 255], as 8-bit RGBA."""
+    m = np.maximum(rgb.max(axis=-1, keepdims=True), 1e-7)
+    D = np.clip(np.floor(np.maximum(RGBD_MAX / m, 1.0)) / 255.0, 0.0, 1.0)
+    enc = np.clip((rgb * D) ** (1.0 / 2.2), 0.0, 1.0)
+    return np.round(np.concatenate([enc, D], axis=-1) * 255.0).astype(np.uint8)
+
+
+def from_rgbd(rgba8: np.ndarray) -> np.ndarray:
+    """Babylon.js's ``fromRGBD`` of 8-bit RGBA: linear RGB."""
+    a = rgba8.astype(np.float64) / 255.0
+    return a[..., :3] ** 2.2 / np.maximum(a[..., 3:], 1.0 / 255.0)
+
+
+def write_gltf(folder, E: np.ndarray, mips: list, name: str) -> list:
+    """``ibl.gltf`` with its RGBD PNG faces (and float EXR copies in ``cube/``); the paths written.
+
+    ``E``: decorval's irradiance coefficients; ``mips``: :func:`prefiltered_cube`'s."""
+    import pygltflib
+    folder = Path(folder)
+    (folder / "cube").mkdir(parents=True, exist_ok=True)
+    intensity = max(float(max(m.max() for m in mips)), 1e-30) / RGBD_MAX
+    images, table, written = [], [], []
+    for k, mip in enumerate(mips):
+        row = []
+        for f, fname in enumerate(FACES):
+            png = f"cube/specular_m{k}_{fname}.png"
+            atomic_write(folder / png, png_bytes(to_rgbd(mip[f] / intensity)))
+            write_exr_rgb(folder / f"cube/specular_m{k}_{fname}.exr", mip[f].astype(np.float32))
+            written += [folder / png, folder / f"cube/specular_m{k}_{fname}.exr"]
+            row.append(len(images))
+            images.append(pygltflib.Image(uri=png, mimeType="image/png"))
+        table.append(row)
+    light = {"name": name, "intensity": intensity, "rotation": [0.0, 0.0, 0.0, 1.0],
+             "irradianceCoefficients": (sh.to_engine(E, "gltf") / intensity).tolist(),
+             "specularImageSize": int(mips[0].shape[1]), "specularImages": table}
+    g = pygltflib.GLTF2(asset=pygltflib.Asset(version="2.0", generator="decorval export"), scene=0,
+                        scenes=[pygltflib.Scene(name=name, nodes=[],
+                                                extensions={"EXT_lights_image_based": {"light": 0}})],
+                        images=images, extensionsUsed=["EXT_lights_image_based"],
+                        extensions={"EXT_lights_image_based": {"lights": [light]}})
+    atomic_write(folder / "ibl.gltf", g.gltf_to_json().encode())
+    return [folder / "ibl.gltf"] + written
