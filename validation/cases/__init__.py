@@ -2,8 +2,8 @@
 
 Holds the angle cases (:mod:`.angle`), the image cases (:mod:`.image`), the procedural decors
 (:mod:`.decor`), the named views (:mod:`.views`), the approximation ladder (:mod:`.ladder`), the
-real-time harness (:mod:`.harness`) with its store of dual-paraboloid operators (:mod:`.operators`), the GT noise study (:mod:`.study`) and the stability checks at
-the extremes (:mod:`.stability`).
+real-time harness (:mod:`.harness`) with its store of dual-paraboloid operators (:mod:`.operators`), the GT noise study (:mod:`.study`), the stability checks at
+the extremes (:mod:`.stability`) and a case's GT scene written as Mitsuba XML (:mod:`.mitsuba_xml`).
 
 May import: :mod:`validation.gt`, :mod:`validation.reference`, :mod:`validation.analysis`,
 :mod:`validation.config`, :mod:`validation.records`, :mod:`validation.io` and :mod:`realtime_model`;

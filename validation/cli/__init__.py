@@ -11,6 +11,8 @@ Sub-commands::
     decorval sh ENVMAP.exr [--json]        order-3 SH coefficients of an env map
     decorval export ENVMAP.exr --out DIR [--format gltf,filament,unity,decorval] [--set KEY=VALUE ...]
                                            the model's SH, LUT and dual paraboloid in engine formats
+    decorval export-case SUITE.toml --material M --envmap E --theta T [--phi P] --out DIR
+                                           a case's GT scene as Mitsuba XML, with its env map
     decorval sweep SUITE.toml --vary KEY=V1,V2 [--vary ...] --out DIR
                                            error vs measured cost of every combination; Pareto plot
     decorval tune SUITE.toml --target 'p95_rel_error<=0.02' --vary ... --out DIR
@@ -44,7 +46,7 @@ import threading
 from realtime_model import BackendError  # no drjit import: safe before the libLLVM check
 
 from ..io.errors import InputError
-from . import baseline, bench, compare, decompose, export, report, run, sh, sweep
+from . import baseline, bench, compare, decompose, export, export_case, report, run, sh, sweep
 from .common import Parser
 
 EXIT_BAD_INPUT = 2
@@ -62,7 +64,7 @@ EXIT_CLUSTER_LOST = 75
 #: Exit status of a bug (an unexpected exception): EX_SOFTWARE of sysexits.h.
 EXIT_INTERNAL = 70
 #: One module per sub-command, each with ``add_parser(sub)`` and ``main(args)``.
-COMMANDS = (run, compare, baseline, report, sh, export, sweep, bench, decompose)
+COMMANDS = (run, compare, baseline, report, sh, export, export_case, sweep, bench, decompose)
 
 
 def build_parser() -> argparse.ArgumentParser:
