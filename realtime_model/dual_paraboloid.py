@@ -92,6 +92,22 @@ class DualParaboloid:
         return tuple(out)
 
 
+def from_levels(level_arrays) -> DualParaboloid:
+    """A chain given level by level, ``[(2, R_k, R_k, 3)]`` (upper, lower; as :attr:`DualParaboloid.level_arrays`
+    gives it), packed for gathers: e.g. an engine's own levels. Level k must be ``R_0 >> k`` texels square."""
+    R = int(np.shape(level_arrays[0])[1])
+    sizes = [(R >> k) ** 2 for k in range(len(level_arrays))]
+    for k, a in enumerate(level_arrays):
+        if np.shape(a) != (2, R >> k, R >> k, 3):
+            raise ValueError(f"level {k} is {np.shape(a)}; a chain of {R}^2 needs (2, {R >> k}, {R >> k}, 3)")
+    hemi = int(sum(sizes))
+    flat = np.zeros((2, hemi, 4), np.float32)
+    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.uint32)
+    for k, a in enumerate(level_arrays):
+        flat[:, offsets[k]: offsets[k] + sizes[k], :3] = np.asarray(a, np.float32).reshape(2, -1, 3)
+    return DualParaboloid(from_numpy(flat.ravel()), R, len(level_arrays), from_numpy(offsets, UInt32), hemi)
+
+
 def texel_centers(res: int, sub: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """(s, t) of the ``sub x sub`` sub-sample points of every texel, shape (res*sub, res*sub)."""
     c = (np.arange(res * sub) + 0.5) / (res * sub) * 2.0 - 1.0

@@ -119,3 +119,20 @@ def test_bad_parameters():
         dp.build(env, 100)
     with pytest.raises(ValueError, match="mip levels"):
         dp.build(env, 64, levels=9)
+
+
+def test_a_chain_packed_from_its_levels_is_the_chain(equirect):
+    """from_levels(level_arrays) packs the levels as build does: every lookup the same to the bit."""
+    m = dp.build(equirect("studio"), 32, supersample=2)
+    again = dp.from_levels(m.level_arrays)
+    assert (again.resolution, again.levels, again.hemi_size) == (m.resolution, m.levels, m.hemi_size)
+    rng = np.random.default_rng(1)
+    d = rng.normal(size=(500, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    D = Array3f(*(d[:, i].astype(np.float32) for i in range(3)))
+    for lod in (0.0, 1.5, 4.0):
+        a, b = dp.lookup(m, D, lod), dp.lookup(again, D, lod)
+        for c in range(3):
+            np.testing.assert_array_equal(np.asarray(a[c]), np.asarray(b[c]))
+    with pytest.raises(ValueError, match="level 1"):
+        dp.from_levels([m.level_arrays[0], m.level_arrays[2]])

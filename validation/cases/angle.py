@@ -37,6 +37,7 @@ from ..reference.monte_carlo import EnvSampler
 from ..reference.quadrature import exact_irradiance_up
 from .harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx, stage_costs
 from .operators import store_beside
+from .engine_data import engine_record
 from .image import envmap_thumbnail_png
 from .views import light_json
 from .ladder import MC_MAX_PAIRS, exact_reference, ladder_steps
@@ -77,7 +78,8 @@ class AngleCases:
     def __init__(self, suite: Suite, gt_cache=None):
         self.suite = suite
         self.gt_cache = gt_cache
-        self.harness = RealtimeHarness(suite.settings, store_beside(gt_cache), precompute_stages(suite))
+        self.harness = RealtimeHarness(suite.settings, store_beside(gt_cache), precompute_stages(suite),
+                                       suite.engine_lut)
         self.envmaps: list = []
         self._exact_E: dict = {}
         self._display_k: dict = {}
@@ -85,7 +87,9 @@ class AngleCases:
 
     @property
     def with_ldr(self) -> bool:
-        return self.suite.ladder and self.suite.settings.ldr.capture
+        """The ladder's ``ldr_capture`` step: with the ladder and ``ldr.capture``, and no engine data in the
+        suite (an engine's precomputation is of the map as given, not of its LDR capture)."""
+        return self.suite.ladder and self.suite.settings.ldr.capture and not self.suite.engine_data
 
     def display_exposure(self, env) -> float:
         """Display exposure k of an env map: its log-average luminance metered to the key."""
@@ -108,7 +112,8 @@ class AngleCases:
             self.envmaps.append(EnvmapRecord(
                 env.name, str(env.file), env.rotation_deg, pre.env.width, pre.env.height, pre.seconds,
                 self.display_exposure(env), base64.b64encode(envmap_thumbnail_png(_channels(pre.env))).decode(),
-                ldr, tuple(light_json(light) for light in env.lights), pre.stages).to_json())
+                ldr, tuple(light_json(light) for light in env.lights), pre.stages,
+                engine_record(env.engine, self.suite.engine_lut)).to_json())
         return pre
 
     def record(self, case: Case) -> dict:

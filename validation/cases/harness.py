@@ -106,12 +106,16 @@ def stage_costs(pre, lights=()) -> dict:
 class RealtimeHarness:
     """Caches the per-map precomputation of the real-time model across cases."""
 
-    def __init__(self, settings: _pipe.RealtimeSettings, operators=None, stages=_pipe.PRECOMPUTED_STAGES):
+    def __init__(self, settings: _pipe.RealtimeSettings, operators=None, stages=_pipe.PRECOMPUTED_STAGES,
+                 engine_lut=None):
         """``operators``: where the dual paraboloid's resampling operators are kept between runs
         (:class:`validation.cases.operators.OperatorStore`), or None (in memory only); ``stages``: the
         precomputed stages the cases need (:func:`realtime_model.pipeline.stages_for`), the others are
-        left out."""
+        left out; ``engine_lut``: an engine's LUT (:class:`validation.config.engine.EngineLUT`) used instead
+        of the model's, and an env map's ``engine`` data replace its SH and dual paraboloid
+        (:mod:`validation.cases.engine_data`)."""
         self.settings = settings
+        self.engine_lut = engine_lut
         self.operators = operators
         self.stages = tuple(k for k in _pipe.PRECOMPUTED_STAGES if k in stages)
         self._lut = None
@@ -126,6 +130,9 @@ class RealtimeHarness:
             env = _envmap.Equirect.from_array(rgb, env_spec.rotation_deg)
             pre = _pipe.precompute(env, self.settings, self._lut, self.operators, self.stages)
             self._lut = pre.lut
+            if env_spec.engine is not None or self.engine_lut is not None:
+                from .engine_data import with_engine_data
+                pre = with_engine_data(pre, env_spec.engine, self.engine_lut)
             self._pre = {key: pre}  # keep one map in memory at a time
         return self._pre[key]
 

@@ -9,7 +9,8 @@ Modules:
 - the parsers of the tables, which :func:`load_suite` composes: :mod:`.options` (top-level keys,
   ``[sweep]``, ``[settings]``), :mod:`.lighting` (``[[lights]]``, ``[[envmaps]]``),
   :mod:`.materials` (``[[materials]]`` and their ``physical`` tables; :func:`conductor_names`)
-  and :mod:`.decors` (``[[decors]]``, ``[images]``);
+  and :mod:`.decors` (``[[decors]]``, ``[images]``), and :mod:`.engine` (engine-made SH, dual
+  paraboloid and LUT named by an env map or ``[settings]``, read and checked);
 - :mod:`.vary`: the ``--set``/``--vary``/``--target`` parsers;
 - :mod:`.names`: the names a suite may use for procedural decors and views;
 - :mod:`.bounds`: the bounds of every number, and why each is where it is.
@@ -17,8 +18,8 @@ Modules:
 Every value is checked here, before anything is rendered (env maps and decor map folders are
 read while parsing); nothing here holds state between calls.
 
-May import: :mod:`validation.io`, :mod:`validation.records` (the vocabulary of results) and
-:mod:`realtime_model` (its settings, materials and lights); never mitsuba.
+May import: :mod:`validation.io`, :mod:`validation.engine` (engine files), :mod:`validation.records` (the
+vocabulary of results) and :mod:`realtime_model` (its settings, materials and lights); never mitsuba.
 """
 import importlib
 

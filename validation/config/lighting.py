@@ -60,7 +60,7 @@ def load_envmaps(items, lights: dict, f) -> list:
 def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:
     """One ``[[envmaps]]`` table (``k`` its prefix); the map file is read here."""
     from ..io.exr import read_envmap
-    unknown_keys(e, {"name", "file", "rotation_deg", "lights", "clamp_bad_pixels"}, f, k)
+    unknown_keys(e, {"name", "file", "rotation_deg", "lights", "clamp_bad_pixels", "sh", "dp"}, f, k)
     required(e, ("name", "file"), f, k)
     file = beside(string(e["file"], f, k + "file"), f)
     if not os.path.lexists(file):
@@ -82,9 +82,10 @@ def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:
         raise SuiteError(f"{f}: {k}file: the map is black above the horizon (no texel >= {B.MIN_PEAK_RADIANCE:g} "
                          f"below the pole row) and no light of the env map reaches the patch, so the GT would be 0 "
                          f"and relative errors undefined (add a light to it)")
+    from .engine import load_envmap_engine
     return EnvmapSpec(check_name(e["name"], f, k + "name"), file,
                       float(number(e.get("rotation_deg", 0.0), f, k + "rotation_deg", -B.MAX_TURN_DEG, B.MAX_TURN_DEG)),
-                      shining, clamp)
+                      shining, clamp, load_envmap_engine(e, f, k))
 
 
 def lights_patch(light) -> bool:

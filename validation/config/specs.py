@@ -44,6 +44,7 @@ class EnvmapSpec:
     rotation_deg: float = 0.0
     lights: tuple = ()
     clamp_bad_pixels: bool = False  # NaN/inf/negative pixels clamped instead of refused
+    engine: object = None  # engine-made SH and dual paraboloid (validation.config.engine.EngineData), or None
 
 
 @dataclass(frozen=True)
@@ -109,6 +110,7 @@ class Suite:
     stability: bool = False
     gt_seed: int = 0
     gate: dict | None = None  # the [gate] table, checked (validation.config.gate)
+    engine_lut: object = None  # an engine's BRDF LUT (validation.config.engine.EngineLUT), or None
 
     def seed_key(self, *key) -> tuple:
         """What a GT seed of this suite is hashed from: the suite's name, ``gt_seed`` unless 0, and ``key``.
@@ -116,6 +118,11 @@ class Suite:
         ``gt_seed = 0`` keeps the seeds (and cached GT renders) of suites written before it existed; any
         other value gives every GT render of the suite independent random numbers."""
         return (self.name, *key) if not self.gt_seed else (self.name, "gt_seed", self.gt_seed, *key)
+
+    @property
+    def engine_data(self) -> bool:
+        """Whether the suite scores any engine-made precomputation (validation.config.engine)."""
+        return self.engine_lut is not None or any(e.engine is not None for e in self.envmaps)
 
     @property
     def exact(self) -> bool:

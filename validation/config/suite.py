@@ -20,6 +20,8 @@ cases are the product materials x envmaps x theta x phi. Keys::
     rotation_deg = 0.0             # about +Z, optional
       lights = ["flashlight"]      # optional: names of [[lights]] that shine with this map
       clamp_bad_pixels = false     # optional: clamp NaN/inf/negative pixels instead of refusing the map
+      sh.coefficients = "sh.txt"   # optional: an engine's SH to score instead of decorval's (config.engine;
+      dp.levels = "dp"             #   sh.format), its dual-paraboloid levels; [settings] lut.file, lut.axes
     [[lights]]                     # optional: virtual lights (W/sr, metres; Mitsuba's point/spot)
     name = "flashlight"
     type = "spot"                  # "spot" or "point"
@@ -71,6 +73,7 @@ from ..io.files import read_input
 from .bounds import MAX_CASES
 from .checks import unique_names
 from .decors import load_decors, load_images
+from .engine import load_engine_lut
 from .lighting import load_envmaps, load_lights
 from .materials import load_materials
 from .gate import load_gate
@@ -99,14 +102,16 @@ def load_suite(path) -> Suite:
     if n_cases > MAX_CASES:
         raise SuiteError(f"{path}: {n_cases} cases (envmaps x materials x theta x phi); at most {MAX_CASES}, so "
                          f"that results.json (about 5 kB a case) stays small enough to read, report and gate")
-    settings = load_settings(data.get("settings", {}), path)
+    settings_table, engine_lut = load_engine_lut(data.get("settings", {}), path)
+    settings = load_settings(settings_table, path)
     check_combinations(settings, top["pareto"], f"{path}: pareto")
     decors = load_decors(data.get("decors", []), path)
     images = load_images(data.get("images"), decors, envs, path)
     gate = load_gate(data.get("gate"), path, [m.name for m in mats] + [getattr(d, "name", d) for d in images.decors]
                      if images else [m.name for m in mats])
     return Suite(path=path.resolve(), envmaps=tuple(envs), materials=tuple(mats), theta_deg=theta_deg,
-                 phi_deg=phi_deg, settings=settings, physical_specs=physical_specs, images=images, gate=gate, **top)
+                 phi_deg=phi_deg, settings=settings, physical_specs=physical_specs, images=images, gate=gate,
+                 engine_lut=engine_lut, **top)
 
 
 #: The largest suite file read (a suite of 200,000 materials is about 25 MB).

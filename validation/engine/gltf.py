@@ -131,6 +131,15 @@ def write_gltf(folder, E: np.ndarray, mips: list, name: str) -> list:
             row.append(len(images))
             images.append(pygltflib.Image(uri=png, mimeType="image/png"))
         table.append(row)
+    from .images import write_sidecar
+    written.append(write_sidecar(folder / "cube", {
+        "quantity": "the model's prefiltered radiance (filtered importance sampling of its dual paraboloid, n = v = d)",
+        "files": "specular_m<k>_<face>.png (RGBD: radiance = fromRGBD(png) * intensity) and .exr (float32 radiance)",
+        "mips": [{"mip": k, "size": int(m.shape[1]), "roughness": k / max(len(mips) - 1, 1)} for k, m in enumerate(mips)],
+        "faces": "px, nx, py, ny, pz, nz: OpenGL cube map layout (major axis, then s_c, t_c of GL 4.6 section "
+                 "8.13); row i at t = (i + 0.5) / size, column j at s = (j + 0.5) / size; glTF frame",
+        "rgbd": "D = floor(max(255 / max(r, g, b), 1)) / 255, RGB = (colour D)^(1/2.2), 8 bits; colour = RGB^2.2 / D",
+        "intensity": intensity}))
     light = {"name": name, "intensity": intensity, "rotation": [0.0, 0.0, 0.0, 1.0],
              "irradianceCoefficients": (sh.to_engine(E, "gltf") / intensity).tolist(),
              "specularImageSize": int(mips[0].shape[1]), "specularImages": table}

@@ -237,6 +237,7 @@ class EnvmapRecord:
     ldr_capture: dict | None = None
     lights: tuple | None = None
     stages: tuple | None = None  # the precomputed stages; None in files before schema version 5
+    engine: dict | None = None  # engine-made data scored instead of the model's (validation.cases.engine_data)
 
     def to_json(self) -> dict:
         out = {"name": self.name, "file": self.file, "rotation_deg": self.rotation_deg, "width": self.width,
@@ -250,6 +251,8 @@ class EnvmapRecord:
             out["lights"] = [copy.deepcopy(x) for x in self.lights]
         if self.stages is not None:
             out["stages"] = list(self.stages)
+        if self.engine is not None:
+            out["engine"] = copy.deepcopy(self.engine)
         return out
 
     @classmethod

@@ -17,6 +17,21 @@ def light_text(light: dict) -> str:
     return f"{light['type']} {where}, intensity {_vec(light['intensity'])} W/sr"
 
 
+def engine_text(engine: dict | None) -> str:
+    """What an env map's run took from an engine instead of decorval's own precomputation, in words ("" for none)."""
+    if not engine:
+        return ""
+    parts = []
+    if "sh" in engine:
+        parts.append(f"SH {engine['sh']['file']} ({engine['sh']['format']})")
+    if "dual_paraboloid" in engine:
+        d = engine["dual_paraboloid"]
+        parts.append(f"dual paraboloid {d['folder']} ({d['resolution']}², {d['levels']} levels)")
+    if "lut" in engine:
+        parts.append(f"LUT {engine['lut']['file']} ({engine['lut']['axes'].replace('_', ' ')})")
+    return "engine data scored instead of the model's own: " + "; ".join(parts)
+
+
 def _envmap(em: dict) -> str:
     png = em.get("thumbnail_png")
     pic = img(em["name"], png) if png else "(no thumbnail in these results)"
@@ -24,8 +39,10 @@ def _envmap(em: dict) -> str:
     lights = em.get("lights")
     lit = ("lights: " + "; ".join(map(light_text, lights)) if lights else "no virtual lights") if lights is not None \
         else "lights: not in these results"
+    eng = engine_text(em.get("engine"))
+    eng = f"<br><b>{esc(eng)}</b>" if eng else ""
     return (f"<figure>{pic}<figcaption><code>{esc(em['name'])}</code> {em['width']}×{em['height']}, "
-            f"rotation {em['rotation_deg']:g}°<br><span class='small'>{esc(lit)}<br>precompute: {pre}</span>"
+            f"rotation {em['rotation_deg']:g}°<br><span class='small'>{esc(lit)}<br>precompute: {pre}{eng}</span>"
             f"</figcaption></figure>")
 
 

@@ -3,6 +3,6 @@
 its cases on a Dask cluster (:mod:`.cluster`, the work units :mod:`.tasks`).
 
 May import every layer below: :mod:`validation.cases`, :mod:`validation.gt`, :mod:`validation.config`,
-:mod:`validation.analysis`, :mod:`validation.records`, :mod:`validation.reference`, :mod:`validation.io`;
-never :mod:`validation.report` or :mod:`validation.cli` (a report is built from the results a run wrote).
+:mod:`validation.analysis`, :mod:`validation.records`, :mod:`validation.reference`, :mod:`validation.engine`,
+:mod:`validation.io`; never :mod:`validation.report` or :mod:`validation.cli` (a report is built from the results a run wrote).
 """

@@ -20,6 +20,7 @@ from ..analysis.gt_check import gt_check_summary
 from ..analysis.noise import gt_noise_check, images_noise
 from ..analysis.summary import accuracy
 from ..cases.angle import AngleCases
+from ..cases.engine_data import engine_digest
 from ..config import Suite
 from ..gt.scene import clear_worlds, gt_settings
 from ..io.errors import InputError
@@ -146,6 +147,9 @@ class SuiteRunner:
         h.update(Path(self.suite.path).read_bytes())
         for env in self.suite.envmaps:
             h.update(file_digest(env.file).encode())
+            h.update(engine_digest(env.engine).encode())
+        if self.suite.engine_lut is not None:
+            h.update(file_digest(self.suite.engine_lut.file).encode())
         for d in (self.suite.images.decors if self.suite.images is not None else ()):
             if d.maps is not None:  # the files the maps are read from (io.maps), not whatever else lies there
                 for f in sorted(Path(d.maps) / f"{stem}{ext}" for stem in MAP_STEMS for ext in (".png", ".exr")):
