@@ -21,12 +21,15 @@ def test_basis_constants_are_rh01():
 
 
 def test_matrix_constants_follow_from_basis_and_A_hat():
-    # RH01 eq. 12 constants are A_hat_l times basis constants
-    assert sh.C1 == pytest.approx(math.pi / 4 * 0.546274, abs=1e-6)
-    assert sh.C2 == pytest.approx(2 * math.pi / 3 * 0.488603 / 2, abs=1e-6)
-    assert sh.C3 == pytest.approx(math.pi / 4 * 0.315392 * 3, abs=1e-6)
-    assert sh.C4 == pytest.approx(math.pi * 0.282095, abs=1e-6)
-    assert sh.C5 == pytest.approx(math.pi / 4 * 0.315392, abs=1e-6)
+    # RH01 eq. 12 constants are A_hat_l times basis constants; RH01 prints them to six digits from rounded basis
+    # constants, so its c2 = 0.511664 and c3 = 0.743125 are the exact 0.5116634 and 0.7431239 rounded up
+    for c, printed in zip((sh.C1, sh.C2, sh.C3, sh.C4, sh.C5), (0.429043, 0.511664, 0.743125, 0.886227, 0.247708)):
+        assert c == pytest.approx(printed, abs=1.2e-6)
+    assert sh.C1 == pytest.approx(math.pi / 4 * math.sqrt(15 / (16 * math.pi)), rel=1e-15)
+    assert sh.C2 == pytest.approx(2 * math.pi / 3 * math.sqrt(3 / (4 * math.pi)) / 2, rel=1e-15)
+    assert sh.C3 == pytest.approx(math.pi / 4 * math.sqrt(5 / (16 * math.pi)) * 3, rel=1e-15)
+    assert sh.C4 == pytest.approx(math.pi * 0.5 / math.sqrt(math.pi), rel=1e-15)
+    assert sh.C5 == pytest.approx(math.pi / 4 * math.sqrt(5 / (16 * math.pi)), rel=1e-15)
     assert sh.A_HAT == pytest.approx((math.pi, 2 * math.pi / 3, math.pi / 4, 0.0, -math.pi / 24))
 
 

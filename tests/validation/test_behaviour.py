@@ -26,7 +26,9 @@ another order: the real-time values moved by at most 1.6e-7 relative, the GT and
 and when the split-sum step's albedo quadrature was evaluated in a float64 drjit kernel (the ladder's
 values moved by at most 2.4e-16 relative, their marginal errors by 1.4e-13); and when numpy's BLAS was held
 to one thread, so that its dot products are summed in one order on every machine (the display exposure
-and the values derived from it moved by at most 3e-13 relative). The suite pins ``dp.supersample = 4``,
+and the values derived from it moved by at most 3e-13 relative); and when RH01's matrix constants took
+their full precision instead of the six printed digits (the real-time values moved by at most 7.9e-7
+relative, the GT and exact values not). The suite pins ``dp.supersample = 4``,
 the default when these values were written, so that they stand.
 """
 import json

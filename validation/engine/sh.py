@@ -71,8 +71,9 @@ def matrix_to_sh(M: np.ndarray) -> np.ndarray:
     :math:`x^2 + y^2 = 1 - z^2` and :math:`z^2 = (P_6 + 1)/3`, the quadratic form is
     :math:`M_{33} + a + (M_{22}-a)/3 + \frac{M_{22}-a}{3}P_6 + \frac{M_{00}-M_{11}}{2}P_8` plus
     :math:`2M_{13}\,y + 2M_{23}\,z + 2M_{03}\,x + 2M_{01}\,xy + 2M_{12}\,yz + 2M_{02}\,xz`.
-    The model evaluates its irradiance through M (whose constants RH01 prints to six digits), so
-    these, not :math:`\hat A_l L_{lm}`, are what it computes, to about 1e-5."""
+    The model evaluates its irradiance through M, so these are what it computes; with RH01's constants in
+    full precision (:data:`realtime_model.sh_irradiance.C1`) they equal :math:`\hat A_l L_{lm}` to float64
+    rounding."""
     M = np.asarray(M, dtype=np.float64)
     c = np.empty((9, 3))
     a = 0.5 * (M[:, 0, 0] + M[:, 1, 1])
@@ -231,6 +232,8 @@ def read_sh(path, fmt: str | None = None) -> tuple[np.ndarray, str]:
         light = light_of(path, doc)
         c = _numbers(path, "irradianceCoefficients", light.get("irradianceCoefficients"), (9, 3))
         intensity = float(_numbers(path, "intensity", light.get("intensity", 1.0), ()))
+        if intensity < 0:
+            raise InputError(f"{path}: intensity = {intensity:g}: a brightness multiplier is >= 0")
         R = frames.quaternion_matrix(_numbers(path, "rotation", light.get("rotation", [0, 0, 0, 1]), (4,)))
         world = CS_SIGN[:, None] * (frames.sh_transform(R) @ (CS_SIGN[:, None] * c * intensity))
         return from_engine(world, "gltf"), "gltf"

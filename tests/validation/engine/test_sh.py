@@ -88,9 +88,9 @@ def test_import_of_each_export_gives_decorvals_coefficients(model, fmt, tmp_path
     np.testing.assert_allclose(got, E, rtol=0, atol=1e-12 * np.abs(E).max())
 
 
-def test_matrix_form_as_sh_is_exact_and_close_to_the_convolved_coefficients(model):
+def test_matrix_form_as_sh_is_exact_and_equals_the_convolved_coefficients(model):
     """RH01's matrix form is a quadratic polynomial: its SH coefficients reproduce it to float64 rounding, and
-    differ from A_l L_lm only by the six printed digits of RH01's constants."""
+    (its constants in full precision) equal A_l L_lm, the irradiance of decorval sh's coefficients."""
     from realtime_model.sh_irradiance import irradiance_matrices
     rng = np.random.default_rng(5)
     M = irradiance_matrices(rng.normal(size=(9, 3)))
@@ -100,7 +100,7 @@ def test_matrix_form_as_sh_is_exact_and_close_to_the_convolved_coefficients(mode
     np.testing.assert_allclose(frames.basis(n) @ sh.matrix_to_sh(M), quad, atol=1e-12)
     pre = model["interior"]
     E = sh.model_irradiance_sh(pre)
-    assert np.abs(E - pre.irradiance_sh).max() <= 2e-6 * np.abs(pre.irradiance_sh).max()
+    assert np.abs(E - pre.irradiance_sh).max() <= 1e-13 * np.abs(pre.irradiance_sh).max()
 
 
 def test_frames_are_the_engines_own():
