@@ -17,7 +17,7 @@ def light_text(light: dict) -> str:
     return f"{light['type']} {where}, intensity {_vec(light['intensity'])} W/sr"
 
 
-def engine_text(engine: dict | None) -> str:
+def engine_text(engine: dict | None, prefix: bool = True) -> str:
     """What an env map's run took from an engine instead of decorval's own precomputation, in words ("" for none)."""
     if not engine:
         return ""
@@ -29,7 +29,7 @@ def engine_text(engine: dict | None) -> str:
         parts.append(f"dual paraboloid {d['folder']} ({d['resolution']}², {d['levels']} levels)")
     if "lut" in engine:
         parts.append(f"LUT {engine['lut']['file']} ({engine['lut']['axes'].replace('_', ' ')})")
-    return "engine data scored instead of the model's own: " + "; ".join(parts)
+    return ("engine data scored instead of the model's own: " if prefix else "") + "; ".join(parts)
 
 
 def _envmap(em: dict) -> str:

@@ -53,6 +53,12 @@ def header(data, ctx) -> str:
          f"{len(ctx.phis)} φ), GT {data['suite']['spp']} spp × {data['suite']['gt_pixels']}² pixels. "
          f"{errors} {n_res} of {len(trusted)} errors are resolved by the GT "
          f"(|z| &gt; {Z_RESOLVED:g}, z = error / GT standard error); the rest are within GT noise{left_out}.</p>"]
+    engine = [f"<code>{esc(em['name'])}</code>: {esc(envmaps.engine_text(em['engine'], prefix=False))}" for em in data["envmaps"]
+              if em.get("engine")]
+    if engine:
+        h.append("<p><b>These errors are of an engine's precomputation, not the model's own</b> (the ladder's "
+                 "sh_diffuse, dp_filtered and lut_storage parts show each engine stage's share):<br>"
+                 + "<br>".join(engine) + "</p>")
     for banner in (gt_check.suspect_banner(data), gate_banner(data, ctx.results_dir)):
         if banner is not None:
             h.append(banner)

@@ -78,6 +78,9 @@ def test_export_evaluated_by_the_engine_is_decorvals_irradiance(model, fmt, name
     assert lit.mean() > 0.9
     rel = np.abs(E_engine - E_model)[lit] / E_model[lit]
     assert rel.max() <= 1e-5, f"{fmt}/{name}: max relative difference {rel.max():.2e}"
+    # and it is the irradiance of decorval sh's coefficients, RH01 eq. 7 in float64
+    E_sh = sh.irradiance_decorval(pre.sh_coeffs, n)
+    assert (np.abs(E_engine - E_sh)[lit] / E_sh[lit]).max() <= 1e-5
 
 
 @pytest.mark.parametrize("fmt", sh.FORMATS)
