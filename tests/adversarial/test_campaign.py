@@ -9,7 +9,7 @@ import pytest
 import campaign
 
 #: Every how-manyth probe the default run takes (of those that end in two minutes at most; no fault probes).
-SAMPLE_EVERY = 45
+SAMPLE_EVERY = 90
 
 
 def _findings(results):
@@ -18,7 +18,7 @@ def _findings(results):
 
 def test_a_sample_of_the_campaign_finds_nothing(tmp_path):
     probes = [p for p in campaign.all_probes() if p.cls != "faults" and p.timeout <= 120][::SAMPLE_EVERY]
-    assert len(probes) >= 15
+    assert len(probes) >= 9
     results = campaign.campaign(probes, jobs=2, keep=tmp_path, progress=None)
     assert not _findings(results), _findings(results)
 

@@ -77,6 +77,8 @@ def test_a_worker_killed_mid_run_and_the_run_still_complete_and_identical(suite,
 
 
 def test_a_run_whose_client_was_killed_resumes_to_the_serial_results(suite, serial, tmp_path):
+    """The client (and its local cluster) killed mid-run; the rerun resumes from the journal. It resumes
+    in-process here: where a case ran does not change its values, and the journal is the cluster's."""
     out = tmp_path / "c"
     p = subprocess.Popen(_cmd(suite, out, "--workers", "2", "--no-gt-cache"), cwd=ROOT, stdout=subprocess.DEVNULL,
                          stderr=subprocess.DEVNULL, start_new_session=True)
@@ -85,7 +87,7 @@ def test_a_run_whose_client_was_killed_resumes_to_the_serial_results(suite, seri
     p.wait()
     n_done = _lines(out / "cases.jsonl")
     assert 4 <= n_done < N_CASES
-    r = subprocess.run(_cmd(suite, out, "--workers", "2", "--no-gt-cache"), cwd=ROOT, capture_output=True, text=True)
+    r = subprocess.run(_cmd(suite, out, "--no-gt-cache"), cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr[-2000:]
     got = json.loads((out / "results.json").read_text())
     assert got["resumed"]["cases"] >= n_done - 1

@@ -22,18 +22,24 @@ def _cmd(suite, out, *extra):
             "--no-gt-cache", *extra]
 
 
-@pytest.fixture
-def suite(tmp_path, suite_toml):
+@pytest.fixture(scope="module")
+def suite(tmp_path_factory, suite_toml):
     from conftest import OAK, STEEL
-    p = tmp_path / "s.toml"
+    p = tmp_path_factory.mktemp("resume") / "s.toml"
     p.write_text(suite_toml(name="resume", spp=32, materials=(OAK, STEEL), theta=(0, 20, 40, 60, 75, 85),
                             phi=(0, 90, 180, 270), top="ladder = false\nphysical = false"))
     return p
 
 
-def test_killed_run_resumes_and_ends_as_an_uninterrupted_run(suite, tmp_path):
-    whole = tmp_path / "whole"
-    subprocess.run(_cmd(suite, whole), check=True, cwd=ROOT, capture_output=True)
+@pytest.fixture(scope="module")
+def whole(suite, tmp_path_factory):
+    """The suite's uninterrupted run, once for the module: what every interrupted run must end as."""
+    out = tmp_path_factory.mktemp("whole")
+    subprocess.run(_cmd(suite, out), check=True, cwd=ROOT, capture_output=True)
+    return json.loads((out / "results.json").read_text())
+
+
+def test_killed_run_resumes_and_ends_as_an_uninterrupted_run(suite, whole, tmp_path):
     out = tmp_path / "killed"
     p = subprocess.Popen(_cmd(suite, out), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                          start_new_session=True)
@@ -48,23 +54,17 @@ def test_killed_run_resumes_and_ends_as_an_uninterrupted_run(suite, tmp_path):
     n_done = len([ln for ln in journal.read_text().splitlines() if ln.strip()])
     assert 8 <= n_done < 48
     r = subprocess.run(_cmd(suite, out), check=True, cwd=ROOT, capture_output=True, text=True)
-    a = json.loads((whole / "results.json").read_text())
     b = json.loads((out / "results.json").read_text())
     assert b["resumed"]["cases"] >= n_done - 1  # the line being written at the kill may be lost
-    assert _values(b["cases"]) == _values(a["cases"])
+    assert _values(b["cases"]) == _values(whole["cases"])
     assert len(b["cases"]) == 48 and b["finished"] is not None
-    # --fresh starts over
+    # --fresh starts over, and a rerun is bit-identical (timings aside)
     r = subprocess.run(_cmd(suite, out, "--fresh"), check=True, cwd=ROOT, capture_output=True, text=True)
     assert "resuming" not in r.stderr
-    assert "resumed" not in json.loads((out / "results.json").read_text())
-
-
-def test_reruns_are_bit_identical(suite, tmp_path):
-    for d in ("a", "b"):
-        subprocess.run(_cmd(suite, tmp_path / d, "--fresh"), check=True, cwd=ROOT, capture_output=True)
-    a, b = (json.loads((tmp_path / d / "results.json").read_text()) for d in "ab")
-    assert _values(a["cases"]) == _values(b["cases"])
-    assert _values(a["gt_noise"]) == _values(b["gt_noise"])
+    again = json.loads((out / "results.json").read_text())
+    assert "resumed" not in again
+    assert _values(again["cases"]) == _values(whole["cases"])
+    assert _values(again["gt_noise"]) == _values(whole["gt_noise"])
 
 
 def test_non_finite_values_are_found():
@@ -123,9 +123,7 @@ def test_an_interrupt_while_resuming_loses_no_finished_case(suite, tmp_path, mon
     assert len(lines) >= n_done - 1 and set(lines) <= set(kept)
 
 
-def test_damaged_journal_lines_are_named_and_their_cases_computed_again(suite, tmp_path):
-    whole = tmp_path / "whole"
-    subprocess.run(_cmd(suite, whole), check=True, cwd=ROOT, capture_output=True)
+def test_damaged_journal_lines_are_named_and_their_cases_computed_again(suite, whole, tmp_path):
     out = tmp_path / "d"
     _partial(suite, out)
     journal = out / "cases.jsonl"
@@ -135,9 +133,8 @@ def test_damaged_journal_lines_are_named_and_their_cases_computed_again(suite, t
     journal.write_text("\n".join(lines) + "\n")
     r = subprocess.run(_cmd(suite, out), check=True, cwd=ROOT, capture_output=True, text=True)
     assert "cases.jsonl: lines 3, 5 not a finished record" in r.stderr
-    a = json.loads((whole / "results.json").read_text())
     b = json.loads((out / "results.json").read_text())
-    assert _values(b["cases"]) == _values(a["cases"])
+    assert _values(b["cases"]) == _values(whole["cases"])
 
 
 def test_sigterm_writes_the_results_and_exits_143_with_one_line(suite, tmp_path):
