@@ -13,6 +13,24 @@ def accuracy(rel) -> dict:
             "max_rel_error": float(a.max())}
 
 
+def summary_line(data: dict, seconds: float, status: int) -> str:
+    """The one line a CI log greps at the end of a run: cases (and images), median and p95 |relative error|,
+    how many errors the GT resolves (|z| > 3), the wall time and the exit status."""
+    cases = data["cases"]
+    rel = np.abs([rel_error(c) for c in cases])
+    rel = rel[np.isfinite(rel)]
+    z = [c["error"]["z"] for c in cases]
+    resolved = sum(1 for v in z if v is not None and abs(v) > 3.0)
+    m, s = divmod(int(round(seconds)), 60)
+    parts = [f"{len(cases)} cases" + (f" and {len(data['images'])} images" if data.get("images") else "")]
+    if len(rel):
+        parts.append(f"|rel error| median {100 * np.median(rel):.2f}% p95 {100 * np.quantile(rel, 0.95):.2f}%")
+    if cases:
+        parts.append(f"resolved by the GT {resolved}/{len(cases)} ({100 * resolved / len(cases):.0f}%)")
+    parts += [f"{m}m{s:02d}s", f"exit {status}"]
+    return "decorval: summary: " + ", ".join(parts)
+
+
 def _group(cases):
     g = defaultdict(list)
     for c in cases:

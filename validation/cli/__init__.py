@@ -47,7 +47,7 @@ from realtime_model import BackendError  # no drjit import: safe before the libL
 
 from ..io.errors import InputError
 from . import baseline, bench, compare, decompose, export, export_case, report, run, sh, sweep
-from .common import Parser
+from .common import Parser, exit_status_text, version_text
 
 EXIT_BAD_INPUT = 2
 #: Exit status after SIGTERM (128 + 15, as a shell reports a process the signal ended).
@@ -68,10 +68,15 @@ COMMANDS = (run, compare, baseline, report, sh, export, export_case, sweep, benc
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = Parser(prog="decorval", description="Validate real-time IBL of decor against Mitsuba 3 GT.")
+    p = Parser(prog="decorval", description="Validate real-time IBL of decor against Mitsuba 3 GT.",
+               epilog=exit_status_text(None), formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=version_text())
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
     for cmd in COMMANDS:
         cmd.add_parser(sub)
+    for name, sp in sub.choices.items():  # every --help ends with the exit statuses of its command
+        sp.epilog = "\n\n".join(x for x in (sp.epilog, exit_status_text(name)) if x)
+        sp.formatter_class = argparse.RawDescriptionHelpFormatter
     return p
 
 

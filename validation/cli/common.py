@@ -39,6 +39,41 @@ def add_set_arg(sp) -> None:
                     help="override a real-time setting, e.g. specular.samples=64 (repeatable)")
 
 
+#: What status 1 means, per sub-command (the others never exit with 1).
+STATUS_1 = {"run": "a case regressed against --baseline, GT-suspect cases (without --allow-suspect-gt), or a "
+                   "non-finite value in the results",
+            "compare": "a case regressed", "tune": "no combination meets the --target"}
+
+
+def exit_status_text(command: str | None) -> str:
+    """The exit statuses of ``command`` (None: the ``decorval`` command itself), for its ``--help``."""
+    one = STATUS_1.get(command) if command else "see each sub-command's --help"
+    lines = ["exit status:", "  0    done" + (" (run: and no case regressed)" if command == "run" else "")]
+    if one:
+        lines.append(f"  1    {one}")
+    lines += ["  2    bad input: one line on stderr naming the file, the key and what is allowed",
+              "  70   internal error: one line; the traceback in OUT/error.log (or ~/.cache/decorval/error.log)",
+              "  74   the disk cannot take what the run writes (full, read-only, failing): finished cases are kept",
+              *(["  75   the Dask scheduler went away: finished cases are kept; run again to resume"]
+                if command in (None, "run") else []),
+              "  130  Ctrl-C; 141 stdout closed by its reader; 143 SIGTERM (a run keeps its finished cases)"]
+    return "\n".join(lines)
+
+
+def version_text() -> str:
+    """``decorval X (mitsuba Y, drjit Z, Python V)``, from the installed metadata (imports neither library)."""
+    import platform
+    from importlib import metadata
+
+    def v(dist):
+        try:
+            return metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            return "not installed"
+    return (f"decorval {v('decorval')} (mitsuba {v('mitsuba')}, drjit {v('drjit')}, "
+            f"Python {platform.python_version()})")
+
+
 class Parser(argparse.ArgumentParser):
     """argparse with one-line errors: a bad argument is an :class:`InputError` (one line, exit 2), not usage text."""
 

@@ -44,6 +44,7 @@ def main(args) -> int:
         return 0
     print(f"# {args.material} under {args.envmap}, theta={args.theta:g} phi={args.phi:g} "
           f"(GT {suite.spp} spp; errors relative to GT luminance)")
+    print(f"{'step':12s} {'error':>9s}  {'the step':>9s}  what the step adds (and checks)")
     d = marginal(rec["ladder"])
     ex = rec["exact"]
     for s in rec["ladder"]:
@@ -56,5 +57,5 @@ def main(args) -> int:
             if rec["gt_suspect"]:
                 extra += "  GT-SUSPECT: GT and the exact reference disagree beyond noise"
         cause = f"  {100 * d[step]:+8.2f}%  {LADDER_CAUSES[step]}" if step in d else ""
-        print(f"{step:12s} rel {100 * s['rel_error']:+8.2f}%{cause}{extra}")
+        print(f"{step:12s} {100 * s['rel_error']:+8.2f}%{cause}{extra}")
     return 0

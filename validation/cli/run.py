@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import time
 import sys
 
 from ..config.bounds import GT_VARIANTS, MAX_SEED, MAX_THREADS, MAX_WORKERS
@@ -72,6 +73,7 @@ def cluster_of(args):
 
 
 def main(args) -> int:
+    t0 = time.perf_counter()
     from ..config import load_suite
     from ..config.vary import apply_sets
     suite = apply_sets(load_suite(args.suite), args.set)  # before Mitsuba loads: bad input fails fast
@@ -105,5 +107,7 @@ def main(args) -> int:
     if suspect and not args.allow_suspect_gt:
         print(f"decorval: error: {len(suspect)} GT-suspect cases (named above; gt_suspect in results.json); "
               f"--allow-suspect-gt to accept them", file=sys.stderr)
-        return 1
+        status = 1
+    from ..analysis.summary import summary_line
+    print(summary_line(data, time.perf_counter() - t0, status), file=sys.stderr)
     return status

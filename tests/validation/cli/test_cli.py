@@ -2,6 +2,7 @@
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -30,6 +31,15 @@ def test_run_writes_results_and_report(tiny_suite, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "[8/8]" in err and "left" in err
     data = json.loads((out / "results.json").read_text())
+    # the last line is the one a CI log greps: cases, median and p95 error, resolved fraction, time, status
+    import numpy as np
+    last = err.strip().splitlines()[-1]
+    m = re.fullmatch(r"decorval: summary: 8 cases, \|rel error\| median ([0-9.]+)% p95 ([0-9.]+)%, resolved by the "
+                     r"GT (\d)/8 \((\d+)%\), \dm\d\ds, exit 0", last)
+    assert m, last
+    rel = np.abs([c["error"]["rel"]["luminance"] for c in data["cases"]])
+    assert float(m.group(1)) == pytest.approx(100 * np.median(rel), abs=0.006)
+    assert int(m.group(3)) == sum(abs(c["error"]["z"]) > 3 for c in data["cases"])
     assert data["schema_version"] == SCHEMA_VERSION and data["suite"]["name"] == "tiny"
     assert {"mitsuba", "drjit", "decorval"} <= set(data["versions"])
     assert data["finished"] is not None
@@ -62,6 +72,25 @@ def test_run_writes_results_and_report(tiny_suite, tmp_path, capsys):
     (out / "partial.json").write_text(json.dumps(data))
     assert main(["report", str(out / "partial.json"), "--out", str(out / "partial.html")]) == 0
     assert "did not finish" in (out / "partial.html").read_text()
+
+
+def test_version_names_decorval_and_its_renderers(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert re.fullmatch(r"decorval \S+ \(mitsuba 3\.9\.\S+, drjit 1\.5\.\S+, Python 3\.\S+\)\n", out), out
+
+
+@pytest.mark.parametrize("command", [None, "run", "compare", "baseline", "report", "sh", "export", "export-case",
+                                     "sweep", "tune", "bench", "decompose"])
+def test_every_help_ends_with_its_exit_statuses(command, capsys):
+    with pytest.raises(SystemExit):
+        main(([command] if command else []) + ["--help"])
+    out = capsys.readouterr().out
+    tail = out[out.index("exit status:"):]
+    assert "  0    done" in tail and "  2    bad input" in tail and "  130  Ctrl-C" in tail
+    assert ("  1    " in tail) == (command in ("run", "compare", "tune", None))
 
 
 def test_sh_json(capsys):

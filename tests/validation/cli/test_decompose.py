@@ -42,6 +42,19 @@ def test_decompose_prints_the_ladder(tmp_path, capsys):
                                        "ldr_capture"]
 
 
+def test_decompose_text_has_column_headers(tmp_path, capsys, suite_toml):
+    suite = tmp_path / "s.toml"
+    suite.write_text(suite_toml(spp=16))
+    assert main(["decompose", str(suite), "--material", "oak", "--envmap", "studio", "--theta", "30"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("# oak under studio") and lines[1].split()[:3] == ["step", "error", "the"]
+    rows = {ln.split()[0]: ln for ln in lines[2:]}
+    assert set(rows) >= {"gt", "exact", "sh_diffuse", "dp_filtered", "split_sum", "lut_storage"}
+    err_col = lines[1].index("error") + len("error")
+    for ln in lines[2:]:  # every error right-aligned under its header
+        assert ln[err_col - 1] == "%" or ln[:err_col].rstrip().endswith("%"), ln
+
+
 def test_decompose_bad_material(capsys):
     assert main(["decompose", str(ROOT / "scenes/suites/quick.toml"), "--material", "nope",
                  "--envmap", "interior", "--theta", "30"]) == 2
