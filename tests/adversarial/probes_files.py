@@ -611,7 +611,9 @@ add(env_probe("files-envmap-mixed-types", exr_file({"R": GOOD.astype(np.uint32),
 add(env_probe("files-envmap-rg-only", exr_file({"R": GOOD, "G": GOOD})))
 add(env_probe("files-envmap-y-only", exr_file({"Y": GOOD})))
 add(env_probe("files-envmap-ya", exr_file({"Y": GOOD, "A": GOOD})))
-add(env_probe("files-envmap-rgba", exr_file({k: GOOD for k in "RGBA"})))
+add(env_probe("files-envmap-rgba", exr_file({k: GOOD for k in "RGBA"}), expect="ok", check=finite))  # A = 1
+add(env_probe("files-envmap-rgba-varying-alpha", exr_file({**{k: GOOD for k in "RGB"},
+                                                           "A": np.linspace(0, 1, 128, dtype=np.float32).reshape(8, 16)})))
 add(env_probe("files-envmap-extra-layer", exr_file({**{k: GOOD for k in "RGB"}, **{f"diffuse.{k}": GOOD for k in "RGB"}})))
 add(env_probe("files-envmap-layer-only", exr_file({f"diffuse.{k}": GOOD for k in "RGB"})))
 add(env_probe("files-envmap-lowercase-rgb", exr_file({k: GOOD for k in "rgb"})))

@@ -113,7 +113,9 @@ class AngleCases:
                 env.name, str(env.file), env.rotation_deg, pre.env.width, pre.env.height, pre.seconds,
                 self.display_exposure(env), base64.b64encode(envmap_thumbnail_png(_channels(pre.env))).decode(),
                 ldr, tuple(light_json(light) for light in env.lights), pre.stages,
-                engine_record(env.engine, self.suite.engine_lut)).to_json())
+                engine_record(env.engine, self.suite.engine_lut),
+                dict(zip(("count", "most_negative", "threshold"), env.noise_clamped)) if env.noise_clamped
+                else None).to_json())
         return pre
 
     def record(self, case: Case) -> dict:

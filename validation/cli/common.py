@@ -28,6 +28,12 @@ def cache_line(cache) -> None:
               + (f", {cache.damaged} damaged entries replaced" if cache.damaged else ""), file=sys.stderr)
 
 
+def noise_notice(path, n: dict) -> str:
+    """The one notice line of an env map's negatives within compression noise, set to 0."""
+    return (f"decorval: notice: {path}: {n['count']} texels slightly negative (down to {n['most_negative']:.3g}, within "
+            f"{n['threshold']:.3g}, 1 % of the map's mean luminance: compression noise) set to 0")
+
+
 def add_gt_cache_args(sp) -> None:
     sp.add_argument("--gt-cache", metavar="DIR", default=None,
                     help="GT render cache (default: $DECORVAL_GT_CACHE or ~/.cache/decorval/gt)")

@@ -13,11 +13,12 @@ Every file has ``<file>.convention.json`` beside it; ``docs/conventions.md`` has
 """
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from ..config.bounds import MAX_TURN_DEG
 from ..io.errors import InputError, shown
-from .common import add_set_arg, bounded
+from .common import add_set_arg, bounded, noise_notice
 
 #: The side of the glTF specular cube's first mip (a power of two, at least 16).
 CUBE_SIZES = (16, 32, 64, 128, 256, 512)
@@ -80,7 +81,10 @@ def main(args) -> int:
     from ..io.files import output_folder, write_json
     out = output_folder(args.out, "export folder (--out)")
     from ..io.exr import read_envmap
-    rgb = read_envmap(path, args.clamp_bad_pixels)
+    notices = []
+    rgb = read_envmap(path, args.clamp_bad_pixels, notices, hint="--clamp-bad-pixels")
+    for n in notices:
+        print(noise_notice(path, n), file=sys.stderr)
     from realtime_model import envmap, pipeline
 
     from ..engine import gltf, images

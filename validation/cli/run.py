@@ -77,6 +77,11 @@ def main(args) -> int:
     from ..config import load_suite
     from ..config.vary import apply_sets
     suite = apply_sets(load_suite(args.suite), args.set)  # before Mitsuba loads: bad input fails fast
+    from .common import noise_notice
+    for env in suite.envmaps:
+        if env.noise_clamped:
+            print(noise_notice(env.file, dict(zip(("count", "most_negative", "threshold"), env.noise_clamped))),
+                  file=sys.stderr)
     if args.gt_seed is not None:
         suite = dataclasses.replace(suite, gt_seed=args.gt_seed)
     if args.baseline is not None:

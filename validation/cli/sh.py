@@ -1,10 +1,12 @@
 """``decorval sh ENVMAP.exr [--json]``: the order-3 SH coefficients of an env map."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from ..config.bounds import MAX_TURN_DEG
 from ..io.errors import InputError
+from .common import noise_notice
 from .common import bounded
 
 
@@ -24,7 +26,10 @@ def main(args) -> int:
     if not path.is_file():
         raise InputError(f"{path}: no such env map file")
     from ..io.exr import read_envmap
-    rgb = read_envmap(path, args.clamp_bad_pixels)
+    notices = []
+    rgb = read_envmap(path, args.clamp_bad_pixels, notices, hint="--clamp-bad-pixels")
+    for n in notices:
+        print(noise_notice(path, n), file=sys.stderr)
     from realtime_model import envmap, sh_irradiance
     L = sh_irradiance.sh_project(envmap.Equirect.from_array(rgb, args.rotation_deg))
     if args.json:

@@ -52,12 +52,13 @@ def _spot(t: dict, pos: tuple, I: tuple, f, k) -> SpotLight:
     return SpotLight(pos, target, I, cutoff, beam)
 
 
-def load_envmaps(items, lights: dict, f) -> list:
-    """``[[envmaps]]`` (required, non-empty): EnvmapSpecs with their ``lights`` from ``lights``."""
-    return [_envmap(e, lights, f, k) for k, e in tables(items, f, "envmaps", non_empty=True)]
+def load_envmaps(items, lights: dict, f, clamp_default: bool = False) -> list:
+    """``[[envmaps]]`` (required, non-empty): EnvmapSpecs with their ``lights`` from ``lights``;
+    ``clamp_default``: the suite's top-level ``clamp_bad_pixels`` (a table's own key wins)."""
+    return [_envmap(e, lights, f, k, clamp_default) for k, e in tables(items, f, "envmaps", non_empty=True)]
 
 
-def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:
+def _envmap(e: dict, lights: dict, f, k, clamp_default: bool = False) -> EnvmapSpec:
     """One ``[[envmaps]]`` table (``k`` its prefix); the map file is read here."""
     from ..io.exr import read_envmap
     unknown_keys(e, {"name", "file", "rotation_deg", "lights", "clamp_bad_pixels", "sh", "dp"}, f, k)
@@ -65,9 +66,10 @@ def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:
     file = beside(string(e["file"], f, k + "file"), f)
     if not os.path.lexists(file):
         raise SuiteError(f"{f}: {k}file = {shown(e['file'])}: no such file ({file})")
-    clamp = boolean(e.get("clamp_bad_pixels", False), f, k + "clamp_bad_pixels")
+    clamp = boolean(e.get("clamp_bad_pixels", clamp_default), f, k + "clamp_bad_pixels")
+    notices = []
     try:  # read it now: a bad map must not stop a run an hour in
-        rgb = read_envmap(file, clamp)
+        rgb = read_envmap(file, clamp, notices)
     except InputError as exc:
         raise SuiteError(f"{f}: {k}file: {exc}") from None
     names = e.get("lights", [])
@@ -85,7 +87,8 @@ def _envmap(e: dict, lights: dict, f, k) -> EnvmapSpec:
     from .engine import load_envmap_engine
     return EnvmapSpec(check_name(e["name"], f, k + "name"), file,
                       float(number(e.get("rotation_deg", 0.0), f, k + "rotation_deg", -B.MAX_TURN_DEG, B.MAX_TURN_DEG)),
-                      shining, clamp, load_envmap_engine(e, f, k))
+                      shining, clamp, load_envmap_engine(e, f, k),
+                      tuple(notices[0][x] for x in ("count", "most_negative", "threshold")) if notices else None)
 
 
 def lights_patch(light) -> bool:

@@ -45,6 +45,8 @@ class EnvmapSpec:
     lights: tuple = ()
     clamp_bad_pixels: bool = False  # NaN/inf/negative pixels clamped instead of refused
     engine: object = None  # engine-made SH and dual paraboloid (validation.config.engine.EngineData), or None
+    #: negatives within compression noise set to 0 when the map was read: (count, most negative, threshold)
+    noise_clamped: tuple | None = None
 
 
 @dataclass(frozen=True)

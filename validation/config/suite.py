@@ -39,6 +39,7 @@ cases are the product materials x envmaps x theta x phi. Keys::
                                    #   ior (coating, default 1.5), conductor (a Mitsuba material
                                    #   name) or eta and k ([r, g, b] each; needed when metallic > 0)
     physical = true                # optional: also render GT with the physical BSDFs (model error)
+    clamp_bad_pixels = false       # optional: every env map's clamp_bad_pixels unless its table says
     stability = false              # optional: run the stability checks (validation.cases.stability) into the report
     [[decors]]                     # optional: decor materials as maps (validation.io.maps, validation.cases.decor)
     name = "my_oak"
@@ -71,7 +72,7 @@ from ..io.errors import InputError
 from ..io.files import read_input
 
 from .bounds import MAX_CASES
-from .checks import unique_names
+from .checks import boolean, unique_names
 from .decors import load_decors, load_images
 from .engine import load_engine_lut
 from .lighting import load_envmaps, load_lights
@@ -93,7 +94,8 @@ def load_suite(path) -> Suite:
     data = _read_toml(path)
     top = load_top_level(data, path)
     lights = load_lights(data.get("lights", []), path)
-    envs = load_envmaps(data["envmaps"], lights, path)
+    envs = load_envmaps(data["envmaps"], lights, path,
+                        boolean(data.get("clamp_bad_pixels", False), path, "clamp_bad_pixels"))
     mats, physical_specs = load_materials(data["materials"], path)
     unique_names("envmaps", envs, path)
     unique_names("materials", mats, path)

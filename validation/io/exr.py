@@ -104,20 +104,28 @@ def _check_header(path, f) -> None:
 def read_exr_rgb(path) -> np.ndarray:
     """Linear RGB of an EXR file, ``(H, W, 3)`` float32; raises ``InputError`` with one line on failure.
 
-    The file must hold exactly the channels R, G, B (or one interleaved RGB channel).
+    The file must hold exactly the channels R, G, B (or one interleaved RGB channel), or R, G, B and an
+    alpha that is the same everywhere (stitching tools write A = 1), which is then dropped.
     """
     f = _open_exr(path)
     try:
         ch = f.channels()
         chroma = f.header().get("chromaticities")
         names = sorted(ch)
-        if names == ["RGB"]:
-            rgb = np.asarray(ch["RGB"].pixels)
-        elif names == ["B", "G", "R"]:
+        alpha = None
+        if names in (["RGB"], ["RGBA"]):
+            px = np.asarray(ch[names[0]].pixels)
+            rgb, alpha = (px[..., :3], px[..., 3]) if names == ["RGBA"] else (px, None)
+        elif names in (["B", "G", "R"], ["A", "B", "G", "R"]):
             rgb = np.stack([np.asarray(ch[k].pixels) for k in "RGB"], axis=-1)
+            alpha = np.asarray(ch["A"].pixels) if "A" in ch else None
         else:
-            raise InputError(f"{path}: channels {', '.join(names)}: expected exactly R, G, B (linear radiance; "
-                             f"no alpha, luminance-only or renamed channels)")
+            raise InputError(f"{path}: channels {', '.join(names)}: expected R, G, B (linear radiance), with at most "
+                             f"a constant alpha A (no luminance-only or renamed channels)")
+        if alpha is not None and alpha.size and not (np.all(alpha == alpha.flat[0]) or np.all(np.isnan(alpha))):
+            raise InputError(f"{path}: its alpha channel varies ({float(np.nanmin(alpha)):g} to "
+                             f"{float(np.nanmax(alpha)):g}): an env map's alpha must be the same everywhere "
+                             f"(a stitched panorama's is 1); decorval reads radiance from R, G, B")
     except InputError:
         raise
     except Exception as exc:
@@ -156,17 +164,42 @@ def write_exr_rgb(path, rgb: np.ndarray) -> None:
         f.write(str(path))
 
 
-def read_envmap(path, clamp_bad_pixels: bool = False) -> np.ndarray:
+#: Negative texels no deeper than this fraction of the map's mean luminance are compression noise (a lossy
+#: EXR's round trip: -2e-6 after DWAB on the shipped interior.exr, about -0.002 in real captures): set to 0.
+NEGATIVE_NOISE_FRACTION = 0.01
+#: How the suite says "clamp bad pixels" (the hint of the refusal); commands pass their own option.
+SUITE_CLAMP_HINT = "set clamp_bad_pixels = true in its [[envmaps]] table or at the top of the suite"
+
+
+def clamp_noise(rgb: np.ndarray) -> tuple[np.ndarray, dict | None]:
+    """``rgb`` with its negative texels within compression noise set to 0 (:data:`NEGATIVE_NOISE_FRACTION` of
+    the map's mean luminance), and what was done: ``{"count", "most_negative", "threshold"}`` or None."""
+    finite = np.isfinite(rgb)
+    y = rgb[..., 0] * 0.2126 + rgb[..., 1] * 0.7152 + rgb[..., 2] * 0.0722
+    fin = np.isfinite(y)
+    threshold = NEGATIVE_NOISE_FRACTION * max(float(np.mean(y[fin])) if fin.any() else 0.0, 0.0)
+    noise = finite & (rgb < 0) & (rgb >= -threshold)
+    if not noise.any():
+        return rgb, None
+    stats = {"count": int(noise.any(axis=-1).sum()), "most_negative": float(rgb[noise].min()), "threshold": threshold}
+    return np.where(noise, 0.0, rgb).astype(np.float32), stats
+
+
+def read_envmap(path, clamp_bad_pixels: bool = False, notices: list | None = None,
+                hint: str = SUITE_CLAMP_HINT) -> np.ndarray:
     """An environment map: :func:`read_exr_rgb` plus the checks of an equirect radiance map.
 
     Refused, with one line naming the file: fewer than 8 x 4 texels; width not twice the height; texels
     brighter than :data:`MAX_RADIANCE`;
     NaN, infinite or negative pixels (with their count and the first one's row and column), unless
-    ``clamp_bad_pixels`` (a suite's ``envmaps[i].clamp_bad_pixels = true``, ``decorval sh
-    --clamp-bad-pixels``) -- then NaN and negative values become 0 and +inf the largest finite value
-    of the map.
+    ``clamp_bad_pixels`` (a suite's ``clamp_bad_pixels = true``, ``decorval sh --clamp-bad-pixels``;
+    ``hint`` says which) -- then NaN and negative values become 0 and +inf the largest finite value
+    of the map. Negatives within compression noise (:func:`clamp_noise`) are set to 0 first, always;
+    ``notices``, if given, receives what was done (a dict).
     """
-    rgb = read_exr_rgb(path)
+    rgb, noise = clamp_noise(read_exr_rgb(path))
+    if noise is not None and notices is not None:
+        notices.append(noise)
     H, W = rgb.shape[:2]
     if W < MIN_ENVMAP[0] or H < MIN_ENVMAP[1]:
         raise InputError(f"{path}: {W}x{H} texels: an env map needs at least {MIN_ENVMAP[0]}x{MIN_ENVMAP[1]}")
@@ -183,8 +216,8 @@ def read_envmap(path, clamp_bad_pixels: bool = False) -> np.ndarray:
         r, c = (int(x) for x in np.argwhere(bad.any(axis=-1))[0])
         v = rgb[r, c]
         if not clamp_bad_pixels:
-            raise InputError(f"{path}: {n} pixels are NaN, infinite or negative (first at row {r}, column {c}: "
-                             f"{v.tolist()}); radiance must be finite and >= 0 (or set clamp_bad_pixels = true)")
+            raise InputError(f"{path}: {n} pixels are NaN, infinite or negative beyond compression noise (first at "
+                             f"row {r}, column {c}: {v.tolist()}); radiance must be finite and >= 0 (or {hint})")
         finite = rgb[np.isfinite(rgb)]
         top = float(finite.max()) if finite.size else 0.0
         rgb = np.where(np.isnan(rgb) | (rgb < 0), 0.0, np.where(np.isposinf(rgb), top, rgb)).astype(np.float32)
@@ -196,7 +229,7 @@ def read_exr_any(path) -> np.ndarray:
     f = _open_exr(path)
     try:
         ch = f.channels()
-        if sorted(ch) in (["RGB"], ["B", "G", "R"]):
+        if sorted(ch) in (["RGB"], ["B", "G", "R"], ["RGBA"], ["A", "B", "G", "R"]):
             return read_exr_rgb(path)
         if len(ch) == 1:
             return np.ascontiguousarray(np.asarray(next(iter(ch.values())).pixels), dtype=np.float32)

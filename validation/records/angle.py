@@ -238,6 +238,7 @@ class EnvmapRecord:
     lights: tuple | None = None
     stages: tuple | None = None  # the precomputed stages; None in files before schema version 5
     engine: dict | None = None  # engine-made data scored instead of the model's (validation.cases.engine_data)
+    negatives_clamped: dict | None = None  # texels within compression noise set to 0 (validation.io.exr.clamp_noise)
 
     def to_json(self) -> dict:
         out = {"name": self.name, "file": self.file, "rotation_deg": self.rotation_deg, "width": self.width,
@@ -253,6 +254,8 @@ class EnvmapRecord:
             out["stages"] = list(self.stages)
         if self.engine is not None:
             out["engine"] = copy.deepcopy(self.engine)
+        if self.negatives_clamped is not None:
+            out["negatives_clamped"] = dict(self.negatives_clamped)
         return out
 
     @classmethod

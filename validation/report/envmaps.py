@@ -41,6 +41,10 @@ def _envmap(em: dict) -> str:
         else "lights: not in these results"
     eng = engine_text(em.get("engine"))
     eng = f"<br><b>{esc(eng)}</b>" if eng else ""
+    neg = em.get("negatives_clamped")
+    if neg:
+        eng += (f"<br>{neg['count']} slightly negative texels (down to {neg['most_negative']:.3g}, within "
+                f"{neg['threshold']:.3g}: compression noise) set to 0")
     return (f"<figure>{pic}<figcaption><code>{esc(em['name'])}</code> {em['width']}×{em['height']}, "
             f"rotation {em['rotation_deg']:g}°<br><span class='small'>{esc(lit)}<br>precompute: {pre}{eng}</span>"
             f"</figcaption></figure>")

@@ -63,13 +63,14 @@ def _env_cases(tmp_path):
         "empty": (tmp_path / "empty.exr", "empty file"),
         "not_exr": (tmp_path / "text.exr", "not an OpenEXR file"),
         "truncated": (tmp_path / "cut.exr", "truncated or damaged"),
-        "Y_only": (_exr(tmp_path / "y.exr", {"Y": a}), "expected exactly R, G, B"),
-        "RGBA": (_exr(tmp_path / "rgba.exr", {"R": a, "G": a, "B": a, "A": a}), "no alpha"),
-        "renamed": (_exr(tmp_path / "xyz.exr", {"X": a, "Y": a, "Z": a}), "expected exactly R, G, B"),
+        "Y_only": (_exr(tmp_path / "y.exr", {"Y": a}), "expected R, G, B"),
+        "RGBA": (_exr(tmp_path / "rgba.exr", {"R": a, "G": a, "B": a, "A": np.linspace(0, 1, a.size, dtype=np.float32)
+                                                                  .reshape(a.shape)}), "its alpha channel varies (0 to 1)"),
+        "renamed": (_exr(tmp_path / "xyz.exr", {"X": a, "Y": a, "Z": a}), "expected R, G, B"),
         "not_2_to_1": (_good_env(tmp_path, "square.exr", np.ones((16, 16, 3), np.float32)), "twice as wide"),
         "tiny": (_good_env(tmp_path, "tiny.exr", np.ones((2, 4, 3), np.float32)), "at least 8x4"),
-        "nan_inf": (_good_env(tmp_path, "nan.exr", nan), "2 pixels are NaN, infinite or negative (first at row 3, column 7"),
-        "negative": (_good_env(tmp_path, "neg.exr", neg), "1 pixels are NaN, infinite or negative (first at row 5, column 6"),
+        "nan_inf": (_good_env(tmp_path, "nan.exr", nan), "2 pixels are NaN, infinite or negative beyond compression noise (first at row 3, column 7"),
+        "negative": (_good_env(tmp_path, "neg.exr", neg), "1 pixels are NaN, infinite or negative beyond compression noise (first at row 5, column 6"),
     }
 
 
