@@ -24,6 +24,7 @@ def add_parser(sub) -> None:
     r.add_argument("suite", help="suite TOML file")
     r.add_argument("--out", required=True, help="output directory")
     r.add_argument("--quiet", action="store_true", help="no per-case progress lines")
+    r.add_argument("--csv", action="store_true", help="also write OUT/cases.csv, one row per case")
     r.add_argument("--fresh", action="store_true",
                    help="start over instead of resuming an interrupted run in --out (same suite, settings, code)")
     r.add_argument("--allow-suspect-gt", action="store_true",
@@ -107,7 +108,12 @@ def main(args) -> int:
         from .compare import gate
         status = gate(args.baseline, out, args.alpha, args.tolerance, None, args.json, args.junit, rebuild_report=False)
     rep = build_report(data, out / "report.html", results_dir=out)
-    print(f"decorval: wrote {out / 'results.json'} and {rep}", file=sys.stderr)
+    if args.csv:
+        from ..io.files import atomic_write
+        from ..report.tables import cases_csv
+        atomic_write(out / "cases.csv", cases_csv(data).encode())
+    print(f"decorval: wrote {out / 'results.json'}{', ' + str(out / 'cases.csv') if args.csv else ''} and {rep}",
+          file=sys.stderr)
     suspect = data["gt_check"]["suspect"]
     if suspect and not args.allow_suspect_gt:
         print(f"decorval: error: {len(suspect)} GT-suspect cases (named above; gt_suspect in results.json); "

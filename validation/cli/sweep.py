@@ -17,6 +17,7 @@ def add_parser(sub) -> None:
         sw.add_argument("--out", required=True)
         add_set_arg(sw)
         sw.add_argument("--quiet", action="store_true")
+        sw.add_argument("--csv", action="store_true", help="also write OUT/sweep.csv, one row per combination")
         if name == "tune":
             sw.add_argument("--target", required=True, help="e.g. 'p95_rel_error<=0.02'")
         add_gt_cache_args(sw)
@@ -40,7 +41,12 @@ def main(args) -> int:
     cache_line(cache)
     chosen = tune(data, *target) if target else None
     rep = build_sweep_report(data, out / "sweep.html", chosen)
-    print(f"decorval: wrote {out / 'sweep.json'} and {rep}", file=sys.stderr)
+    if args.csv:
+        from ..io.files import atomic_write
+        from ..report.tables import sweep_csv
+        atomic_write(out / "sweep.csv", sweep_csv(data).encode())
+    print(f"decorval: wrote {out / 'sweep.json'}{', ' + str(out / 'sweep.csv') if args.csv else ''} and {rep}",
+          file=sys.stderr)
     if target is None:
         return 0
     metric, limit = target

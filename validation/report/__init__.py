@@ -2,7 +2,8 @@
 
 Holds the run report (:mod:`.run_report`: a header, then the sections of its registry, one module
 per topic: :mod:`.accuracy`, :mod:`.ladder`, :mod:`.stages`, :mod:`.physical`, :mod:`.images`, :mod:`.sweep`,
-:mod:`.noise`, :mod:`.stability`, :mod:`.envmaps`), the sweep page (:mod:`.sweep`), the bench page
+:mod:`.noise`, :mod:`.stability`, :mod:`.envmaps`), the sweep page (:mod:`.sweep`), CSV tables of cases and
+sweep points (:mod:`.tables`), the bench page
 (:mod:`.bench`, :func:`~.bench.build_bench_report`) and what every page shares (:mod:`.page`:
 style, document, embedded figures, number formats).
 

@@ -1,4 +1,5 @@
 """Sweeps and tuning: parsing, the Pareto front, the choice, and that a plain run reproduces it."""
+import csv
 import json
 from pathlib import Path
 
@@ -44,15 +45,23 @@ def test_pareto_and_tune_choice():
 def test_tune_then_run_reproduces_the_claimed_error(mini, tmp_path, capsys):
     out = tmp_path / "tune"
     rc = main(["tune", str(mini), "--vary", "specular.samples=4,64", "--vary", "specular.lod_bias=0,1",
-               "--target", "p95_rel_error<=10", "--out", str(out), "--quiet"])
+               "--target", "p95_rel_error<=10", "--out", str(out), "--quiet", "--csv"])
     assert rc == 0
     chosen = json.loads(capsys.readouterr().out)
     sweep = json.loads((out / "sweep.json").read_text())
     assert len(sweep["points"]) == 4 and (out / "sweep.html").exists()
+    rows = list(csv.DictReader((out / "sweep.csv").open()))  # the same points, one row each
+    assert [float(r["p95_rel_error"]) for r in rows] == [p["p95_rel_error"] for p in sweep["points"]]
+    assert [(int(r["specular.samples"]), float(r["specular.lod_bias"])) for r in rows] == \
+        [(p["settings"]["specular.samples"], p["settings"]["specular.lod_bias"]) for p in sweep["points"]]
     assert chosen["frame_ms"] == min(p["frame_ms"] for p in sweep["points"] if p["p95_rel_error"] <= 10)
     sets = [a for kv in chosen["settings"].items() for a in ("--set", f"{kv[0]}={kv[1]}")]
-    assert main(["run", str(mini), "--out", str(tmp_path / "run"), "--quiet", *sets]) == 0
-    summary = json.loads((tmp_path / "run" / "results.json").read_text())["summary"]
+    assert main(["run", str(mini), "--out", str(tmp_path / "run"), "--quiet", "--csv", *sets]) == 0
+    data = json.loads((tmp_path / "run" / "results.json").read_text())
+    summary = data["summary"]
+    rows = list(csv.DictReader((tmp_path / "run" / "cases.csv").open()))
+    assert [(r["material"], float(r["theta_deg"]), float(r["rel_error"])) for r in rows] == \
+        [(c["material"], c["theta_deg"], c["error"]["rel"]["luminance"]) for c in data["cases"]]
     for k in ("mean_rel_error", "p95_rel_error", "max_rel_error"):
         assert summary[k] == pytest.approx(chosen[k], rel=1e-4, abs=1e-7)
     assert summary["frame_ms"] > 0
