@@ -40,6 +40,18 @@ def add_gt_cache_args(sp) -> None:
     sp.add_argument("--no-gt-cache", action="store_true", help="render every GT, read and write no cache")
 
 
+def add_only_arg(sp) -> None:
+    sp.add_argument("--only", action="append", default=[], metavar="KEY=PATTERN,...",
+                    help="run a part of the suite: material, envmap, decor, view = shell patterns (| between them), "
+                         "theta, phi with =, <, <=, >, >=; e.g. 'material=lacquer*,theta<=60' (repeatable; all hold)")
+
+
+def only_of(suite, args):
+    """``suite`` cut to ``--only`` (:mod:`validation.config.only`)."""
+    from ..config.only import filter_suite, parse_only
+    return filter_suite(suite, parse_only(args.only))
+
+
 def add_set_arg(sp) -> None:
     sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a real-time setting, e.g. specular.samples=64 (repeatable)")

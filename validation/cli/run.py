@@ -16,7 +16,7 @@ import sys
 
 from ..config.bounds import GT_VARIANTS, MAX_SEED, MAX_THREADS, MAX_WORKERS
 from ..io.errors import InputError
-from .common import add_gt_cache_args, add_set_arg, bounded, cache_line, gt_cache
+from .common import add_gt_cache_args, add_only_arg, add_set_arg, bounded, cache_line, gt_cache, only_of
 
 
 def add_parser(sub) -> None:
@@ -36,6 +36,7 @@ def add_parser(sub) -> None:
     from .compare import add_gate_args
     add_gate_args(r)
     add_set_arg(r)
+    add_only_arg(r)
     add_gt_cache_args(r)
     add_cluster_args(r)
     r.add_argument("--gt-variant", choices=GT_VARIANTS, default=None,
@@ -77,7 +78,7 @@ def main(args) -> int:
     t0 = time.perf_counter()
     from ..config import load_suite
     from ..config.vary import apply_sets
-    suite = apply_sets(load_suite(args.suite), args.set)  # before Mitsuba loads: bad input fails fast
+    suite = only_of(apply_sets(load_suite(args.suite), args.set), args)  # before Mitsuba loads: bad input fails fast
     from .common import noise_notice
     for env in suite.envmaps:
         if env.noise_clamped:

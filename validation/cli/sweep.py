@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import add_gt_cache_args, add_set_arg, cache_line, gt_cache
+from .common import add_gt_cache_args, add_only_arg, add_set_arg, cache_line, gt_cache, only_of
 
 
 def add_parser(sub) -> None:
@@ -16,6 +16,7 @@ def add_parser(sub) -> None:
                         help="a setting and its values, e.g. specular.samples=8,16,32 (repeatable)")
         sw.add_argument("--out", required=True)
         add_set_arg(sw)
+        add_only_arg(sw)
         sw.add_argument("--quiet", action="store_true")
         sw.add_argument("--csv", action="store_true", help="also write OUT/sweep.csv, one row per combination")
         if name == "tune":
@@ -27,7 +28,7 @@ def add_parser(sub) -> None:
 def main(args) -> int:
     from ..config import load_suite
     from ..config.vary import apply_sets, check_combinations, parse_target, parse_vary
-    suite = apply_sets(load_suite(args.suite), args.set)
+    suite = only_of(apply_sets(load_suite(args.suite), args.set), args)
     vary = parse_vary(args.vary)
     check_combinations(suite.settings, vary)  # every combination, before the GT renders
     target = parse_target(args.target) if getattr(args, "target", None) else None

@@ -11,7 +11,7 @@ Modules:
   :mod:`.materials` (``[[materials]]`` and their ``physical`` tables; :func:`conductor_names`)
   and :mod:`.decors` (``[[decors]]``, ``[images]``), and :mod:`.engine` (engine-made SH, dual
   paraboloid and LUT named by an env map or ``[settings]``, read and checked);
-- :mod:`.vary`: the ``--set``/``--vary``/``--target`` parsers;
+- :mod:`.vary`: the ``--set``/``--vary``/``--target`` parsers; :mod:`.only`: ``--only``, a part of a suite;
 - :mod:`.names`: the names a suite may use for procedural decors and views;
 - :mod:`.bounds`: the bounds of every number, and why each is where it is.
 
