@@ -27,6 +27,17 @@ def resuming(progress, cases: int, images: int) -> None:
         print(f"decorval: resuming: {cases} cases and {images} image cases are done", file=progress, flush=True)
 
 
+def env_line(progress, env, seconds: float | None = None) -> None:
+    """Before an env map's preparation (``seconds`` None) and after it: a large map takes a while."""
+    if progress is None:
+        return
+    if seconds is None:
+        print(f"decorval: env map {env.name} ({env.file.name}): its precomputation (SH, dual paraboloid, LUT), "
+              f"exact irradiance and sampler ...", file=progress, flush=True)
+    else:
+        print(f"decorval: env map {env.name} ready in {fmt_time(seconds)}", file=progress, flush=True)
+
+
 def case_line(progress, done: int, total: int, rec: dict, elapsed: float) -> None:
     if progress is None:
         return

@@ -243,13 +243,18 @@ class SuiteRunner:
         if self.cluster is not None:
             return self._angle_cases_on_cluster(cases, done, t_start)
         last_write = time.perf_counter()
+        ready = set()
         for i, case in enumerate(cases):
+            if case.envmap.name not in ready:  # its precomputation says it is under way: a big map takes a while
+                t_env = time.perf_counter()
+                _progress.env_line(self.progress, case.envmap)
+                self.angle.ensure_env(case.envmap)
+                _progress.env_line(self.progress, case.envmap, time.perf_counter() - t_env)
+                ready.add(case.envmap.name)
             record = done.get(case.key)
             if record is None:
                 record = self.angle.record(case)
                 append_jsonl(self.journal_path, record)
-            else:
-                self.angle.ensure_env(case.envmap)
             self.data["cases"].append(record)
             self.kernels.drain()
             if time.perf_counter() - last_write > RESULTS_WRITE_INTERVAL:

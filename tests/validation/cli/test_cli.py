@@ -30,6 +30,8 @@ def test_run_writes_results_and_report(tiny_suite, tmp_path, capsys):
     assert main(["run", str(tiny_suite), "--out", str(out)]) == 0
     err = capsys.readouterr().err
     assert "[8/8]" in err and "left" in err
+    # a map's preparation (long for a 4096 x 2048 map) is announced before the first of its cases, and timed
+    assert err.index("its precomputation (SH, dual paraboloid, LUT)") < err.index("ready in") < err.index("[1/8]")
     data = json.loads((out / "results.json").read_text())
     # the last line is the one a CI log greps: cases, median and p95 error, resolved fraction, time, status
     import numpy as np
