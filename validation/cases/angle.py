@@ -55,7 +55,15 @@ def gt_request(suite: Suite, case: Case, seed: int, spp: int | None = None, bsdf
     bsdf = bsdf or decor_bsdf_dict(m.base_color, m.roughness, m.metallic, m.specular)
     return AngleRender(str(env.file), env.rotation_deg, bsdf,
                        case.theta_deg, case.phi_deg, int(spp or suite.spp), suite.gt_pixels, int(seed),
-                       tuple(env.lights), env.clamp_bad_pixels)
+                       tuple(env.lights), env.clamp_bad_pixels, env.ldr)
+
+
+def ldr_frame_record(ldr) -> dict | None:
+    """``envmaps[].ldr_frame`` of an 8-bit camera frame: the inverse tone mapping both GT and model are lit
+    through (:func:`validation.io.exr.read_envmap`), or None for an HDR map."""
+    if ldr is None:
+        return None
+    return {"bits": 8, "exposure": 1.0, **dict(zip(("itmo", "boost", "exponent", "base"), ldr))}
 
 
 def precompute_stages(suite: Suite) -> tuple:
@@ -87,9 +95,11 @@ class AngleCases:
 
     @property
     def with_ldr(self) -> bool:
-        """The ladder's ``ldr_capture`` step: with the ladder and ``ldr.capture``, and no engine data in the
-        suite (an engine's precomputation is of the map as given, not of its LDR capture)."""
-        return self.suite.ladder and self.suite.settings.ldr.capture and not self.suite.engine_data
+        """The ladder's ``ldr_capture`` step: with the ladder and ``ldr.capture``, no engine data in the suite
+        (an engine's precomputation is of the map as given, not of its LDR capture) and no LDR frame among its
+        maps (which is a capture already)."""
+        return (self.suite.ladder and self.suite.settings.ldr.capture and not self.suite.engine_data
+                and not any(e.ldr is not None for e in self.suite.envmaps))
 
     def display_exposure(self, env) -> float:
         """Display exposure k of an env map: its log-average luminance metered to the key."""
@@ -115,7 +125,7 @@ class AngleCases:
                 ldr, tuple(light_json(light) for light in env.lights), pre.stages,
                 engine_record(env.engine, self.suite.engine_lut),
                 dict(zip(("count", "most_negative", "threshold"), env.noise_clamped)) if env.noise_clamped
-                else None).to_json())
+                else None, ldr_frame_record(env.ldr)).to_json())
         return pre
 
     def record(self, case: Case) -> dict:

@@ -126,7 +126,7 @@ class RealtimeHarness:
         """The per-map precomputation of a :class:`validation.config.EnvmapSpec` (cached for the current map)."""
         key = (env_spec.name, str(env_spec.file), env_spec.rotation_deg)
         if key not in self._pre:
-            rgb = read_envmap(env_spec.file, env_spec.clamp_bad_pixels)
+            rgb = read_envmap(env_spec.file, env_spec.clamp_bad_pixels, ldr=env_spec.ldr)
             env = _envmap.Equirect.from_array(rgb, env_spec.rotation_deg)
             pre = _pipe.precompute(env, self.settings, self._lut, self.operators, self.stages)
             self._lut = pre.lut

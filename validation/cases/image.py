@@ -57,7 +57,7 @@ class ImageCase:
         """The plain description of its GT render (:class:`validation.gt.image_scene.ImageRender`)."""
         e = self.envmap
         return ImageRender(self.decor, str(e.file), e.rotation_deg, self.lights, tuple(self.view.eye), screen,
-                           int(width_px), int(spp), int(seed), False, conductor, e.clamp_bad_pixels)
+                           int(width_px), int(spp), int(seed), False, conductor, e.clamp_bad_pixels, e.ldr)
 
 
 def display_png(rgb: np.ndarray, exposure: float) -> bytes:

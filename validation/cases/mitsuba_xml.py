@@ -86,8 +86,8 @@ def write_case(req, folder, stem: str) -> Path:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     env = folder / "envmap.exr"
-    write_exr_rgb(env, read_envmap(req.envmap, req.clamp_bad_pixels))
-    scene = scene_dict(envmap_dict(req.envmap, req.rotation_deg, req.clamp_bad_pixels), req.bsdf, req.theta_deg,
+    write_exr_rgb(env, read_envmap(req.envmap, req.clamp_bad_pixels, ldr=req.ldr))
+    scene = scene_dict(envmap_dict(req.envmap, req.rotation_deg, req.clamp_bad_pixels, req.ldr), req.bsdf, req.theta_deg,
                        req.phi_deg, req.spp, req.pixels, req.seed, req.lights)
     path = folder / f"{stem}.xml"
     atomic_write(path, scene_xml(scene, env.name).encode())

@@ -61,15 +61,16 @@ def load_envmaps(items, lights: dict, f, clamp_default: bool = False) -> list:
 def _envmap(e: dict, lights: dict, f, k, clamp_default: bool = False) -> EnvmapSpec:
     """One ``[[envmaps]]`` table (``k`` its prefix); the map file is read here."""
     from ..io.exr import read_envmap
-    unknown_keys(e, {"name", "file", "rotation_deg", "lights", "clamp_bad_pixels", "sh", "dp"}, f, k)
+    unknown_keys(e, {"name", "file", "rotation_deg", "lights", "clamp_bad_pixels", "sh", "dp", "kind", "ldr"}, f, k)
     required(e, ("name", "file"), f, k)
     file = beside(string(e["file"], f, k + "file"), f)
     if not os.path.lexists(file):
         raise SuiteError(f"{f}: {k}file = {shown(e['file'])}: no such file ({file})")
     clamp = boolean(e.get("clamp_bad_pixels", clamp_default), f, k + "clamp_bad_pixels")
+    ldr = _ldr_frame(e, file, f, k)
     notices = []
     try:  # read it now: a bad map must not stop a run an hour in
-        rgb = read_envmap(file, clamp, notices)
+        rgb = read_envmap(file, clamp, notices, ldr=ldr)
     except InputError as exc:
         raise SuiteError(f"{f}: {k}file: {exc}") from None
     names = e.get("lights", [])
@@ -88,7 +89,35 @@ def _envmap(e: dict, lights: dict, f, k, clamp_default: bool = False) -> EnvmapS
     return EnvmapSpec(check_name(e["name"], f, k + "name"), file,
                       float(number(e.get("rotation_deg", 0.0), f, k + "rotation_deg", -B.MAX_TURN_DEG, B.MAX_TURN_DEG)),
                       shining, clamp, load_envmap_engine(e, f, k),
-                      tuple(notices[0][x] for x in ("count", "most_negative", "threshold")) if notices else None)
+                      tuple(notices[0][x] for x in ("count", "most_negative", "threshold")) if notices else None, ldr)
+
+
+def _ldr_frame(e: dict, file, f, k) -> tuple | None:
+    """``kind = "ldr"`` (an 8-bit PNG or JPEG camera frame) and its optional ``ldr`` table (``itmo``, ``boost``,
+    ``exponent``, ``base``: the model's inverse tone mapping, its defaults as in ``[settings] ldr``); None for
+    ``kind = "hdr"`` (the default, an EXR)."""
+    from realtime_model.settings import LDRSettings
+
+    from ..io.exr import LDR_SUFFIXES
+    kind = e.get("kind", "hdr")
+    if kind not in ("hdr", "ldr"):
+        raise SuiteError(f"{f}: {k}kind = {shown(kind)}: allowed: hdr (an OpenEXR radiance map), ldr (an 8-bit "
+                         f"PNG or JPEG camera frame)")
+    if kind == "hdr":
+        if "ldr" in e:
+            raise SuiteError(f"{f}: {k}ldr: only for kind = \"ldr\" (an 8-bit camera frame)")
+        return None
+    if not str(file).lower().endswith(LDR_SUFFIXES):
+        raise SuiteError(f"{f}: {k}file: kind = \"ldr\" takes an 8-bit {', '.join(LDR_SUFFIXES)} camera frame")
+    t = e.get("ldr", {})
+    if not isinstance(t, dict):
+        raise SuiteError(f"{f}: {k}ldr: expected a table (itmo, boost, exponent, base)")
+    unknown_keys(t, {"itmo", "boost", "exponent", "base"}, f, k + "ldr.")
+    try:
+        s = LDRSettings(**t)
+    except (TypeError, ValueError) as exc:
+        raise SuiteError(f"{f}: {k}{exc}") from None
+    return (s.itmo, float(s.boost), float(s.exponent), float(s.base))
 
 
 def lights_patch(light) -> bool:

@@ -47,6 +47,9 @@ class EnvmapSpec:
     engine: object = None  # engine-made SH and dual paraboloid (validation.config.engine.EngineData), or None
     #: negatives within compression noise set to 0 when the map was read: (count, most negative, threshold)
     noise_clamped: tuple | None = None
+    #: an 8-bit LDR camera frame (``kind = "ldr"``): the inverse tone mapping (operator, boost, exponent, base)
+    #: both GT and model are lit through; None for an HDR map
+    ldr: tuple | None = None
 
 
 @dataclass(frozen=True)

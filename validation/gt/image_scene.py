@@ -62,6 +62,7 @@ class ImageRender:
     physical: bool = False
     conductor: str | None = None
     clamp_bad_pixels: bool = False
+    ldr: tuple | None = None  # an LDR frame's inverse tone mapping, or None
 
     def key_doc(self) -> dict:
         """The cache document: the maps' bytes, the table, the eye and lights, the BSDF, spp, film, seed."""
@@ -74,7 +75,7 @@ class ImageRender:
                 "clamp_bad_pixels": bool(self.clamp_bad_pixels), "lights": list(self.lights),
                 "screen": [list(map(float, p)) for p in (s.pa, s.pb, s.pc)], "eye": list(map(float, self.eye)),
                 "bsdf": f"physical:{self.conductor}" if self.physical else "model", "spp": int(self.spp),
-                "width": int(self.width_px), "seed": int(self.seed)}
+                "width": int(self.width_px), "seed": int(self.seed), **({"ldr": list(self.ldr)} if self.ldr else {})}
 
     def with_seed(self, seed: int) -> "ImageRender":
         return dataclasses.replace(self, seed=int(seed))
@@ -110,7 +111,7 @@ def scene_dict(r: ImageRender, integrator: dict, textures: dict, bsdf: dict | No
     to_world[:3, 0], to_world[:3, 1], to_world[:3, 2], to_world[:3, 3] = vr * w / 2, vu * h / 2, vn, c
     scene = {"type": "scene", "integrator": integrator,
              "sensor": sensor_dict(screen, r.eye, r.width_px, r.spp, r.seed),
-             "emitter": envmap_dict(r.envmap, r.rotation_deg, r.clamp_bad_pixels),
+             "emitter": envmap_dict(r.envmap, r.rotation_deg, r.clamp_bad_pixels, r.ldr),
              "decor": {"type": "rectangle", "to_world": mi.ScalarTransform4f(to_world),
                        "bsdf": bsdf or {"type": "decor_ggx", **{k: textures[k] for k in MODEL_TEXTURES}}}}
     for i, light in enumerate(r.lights):

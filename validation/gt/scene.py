@@ -67,21 +67,22 @@ CAMERA_DISTANCE = 0.005
 _BITMAPS: dict = {}
 
 
-def env_bitmap(path, clamp_bad_pixels: bool = False) -> "mi.Bitmap":
-    """The env map as decorval reads it (:func:`validation.io.exr.read_envmap`), as a Mitsuba Bitmap (cached)."""
-    key = (str(path), bool(clamp_bad_pixels))
+def env_bitmap(path, clamp_bad_pixels: bool = False, ldr: tuple | None = None) -> "mi.Bitmap":
+    """The env map as decorval reads it (:func:`validation.io.exr.read_envmap`; an LDR frame through the model's
+    inverse tone mapping ``ldr``), as a Mitsuba Bitmap (cached)."""
+    key = (str(path), bool(clamp_bad_pixels), ldr)
     if key not in _BITMAPS:
         from ..io.exr import read_envmap
         if len(_BITMAPS) > 8:
             _BITMAPS.clear()
-        _BITMAPS[key] = mi.Bitmap(read_envmap(path, clamp_bad_pixels))
+        _BITMAPS[key] = mi.Bitmap(read_envmap(path, clamp_bad_pixels, ldr=ldr))
     return _BITMAPS[key]
 
 
-def envmap_dict(path: str, rotation_deg: float = 0.0, clamp_bad_pixels: bool = False) -> dict:
+def envmap_dict(path: str, rotation_deg: float = 0.0, clamp_bad_pixels: bool = False, ldr: tuple | None = None) -> dict:
     """Mitsuba ``envmap`` emitter placed by the project's convention, fed the same array as the real-time side."""
     T = mi.ScalarTransform4f
-    return {"type": "envmap", "bitmap": env_bitmap(path, clamp_bad_pixels),
+    return {"type": "envmap", "bitmap": env_bitmap(path, clamp_bad_pixels, ldr),
             "to_world": T().rotate([0, 0, 1], rotation_deg) @ T().rotate([1, 0, 0], 90)}
 
 
@@ -248,17 +249,21 @@ class AngleRender:
     seed: int
     lights: tuple = ()
     clamp_bad_pixels: bool = field(default=False)
+    ldr: tuple | None = None  # an LDR frame's inverse tone mapping (validation.io.exr.read_envmap), or None
 
     def key_doc(self) -> dict:
         """The cache document of this render (:func:`validation.gt.cache.through`)."""
-        return {"kind": "angle", "envmap": file_digest(self.envmap), "rotation_deg": float(self.rotation_deg),
-                "clamp_bad_pixels": bool(self.clamp_bad_pixels), "bsdf": self.bsdf,
-                "theta_deg": float(self.theta_deg), "phi_deg": float(self.phi_deg), "spp": int(self.spp),
-                "pixels": int(self.pixels), "seed": int(self.seed), "lights": list(self.lights)}
+        doc = {"kind": "angle", "envmap": file_digest(self.envmap), "rotation_deg": float(self.rotation_deg),
+               "clamp_bad_pixels": bool(self.clamp_bad_pixels), "bsdf": self.bsdf,
+               "theta_deg": float(self.theta_deg), "phi_deg": float(self.phi_deg), "spp": int(self.spp),
+               "pixels": int(self.pixels), "seed": int(self.seed), "lights": list(self.lights)}
+        if self.ldr is not None:
+            doc["ldr"] = list(self.ldr)
+        return doc
 
     def render(self) -> GTRecord:
         """Render it (:func:`render_case`)."""
-        return render_case(envmap_dict(self.envmap, self.rotation_deg, self.clamp_bad_pixels), self.bsdf,
+        return render_case(envmap_dict(self.envmap, self.rotation_deg, self.clamp_bad_pixels, self.ldr), self.bsdf,
                            self.theta_deg, self.phi_deg, self.spp, self.pixels, self.seed, self.lights,
                            self.world_key())
 

@@ -10,6 +10,7 @@ D50, which that reading turns into a +17 % red, -28 % blue cast).
 from __future__ import annotations
 
 import contextlib
+import io
 
 import numpy as np
 import OpenEXR
@@ -185,8 +186,41 @@ def clamp_noise(rgb: np.ndarray) -> tuple[np.ndarray, dict | None]:
     return np.where(noise, 0.0, rgb).astype(np.float32), stats
 
 
+#: The file name endings of LDR camera frames (``kind = "ldr"``): 8-bit sRGB-encoded PNG or JPEG.
+LDR_SUFFIXES = (".png", ".jpg", ".jpeg")
+
+
+def read_ldr_frame(path) -> np.ndarray:
+    """An 8-bit LDR frame (PNG or JPEG, RGB or RGBA with a constant alpha) as code values V in [0, 1], ``(H, W, 3)``."""
+    from PIL import Image, UnidentifiedImageError
+
+    from .files import read_input
+    from .png import MAX_PNG_BYTES
+    data = read_input(path, "LDR frame", MAX_PNG_BYTES)
+    # the PNG header's bit depth (IHDR, byte 24): Pillow would read a 16-bit PNG as 8 bits
+    if data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 25 and data[24] != 8:
+        raise InputError(f"{path}: a {data[24]}-bit PNG: an LDR frame is 8-bit RGB (sRGB-encoded, as a 360-degree "
+                         f"camera writes it); a 16-bit or float map of radiance belongs in an EXR (kind = \"hdr\")")
+    try:
+        with Image.open(io.BytesIO(data)) as im:
+            if im.width * im.height > MAX_IMAGE_PIXELS:
+                raise InputError(f"{path}: {im.width}x{im.height} pixels; at most {MAX_IMAGE_PIXELS}")
+            mode = im.mode
+            a = np.asarray(im.convert("RGBA") if mode in ("RGBA", "LA", "PA") else im)
+    except (UnidentifiedImageError, OSError, ValueError) as exc:
+        raise InputError(f"{path}: not a readable PNG or JPEG image ({str(exc).splitlines()[0] if str(exc) else 'damaged'})") \
+            from None
+    if mode not in ("RGB", "RGBA") or a.dtype != np.uint8:
+        raise InputError(f"{path}: {mode} image: an LDR frame is 8-bit RGB (sRGB-encoded, as a 360-degree camera writes it)")
+    if a.shape[-1] == 4:
+        if not np.all(a[..., 3] == a[0, 0, 3]):
+            raise InputError(f"{path}: its alpha channel varies: an LDR frame's alpha must be the same everywhere")
+        a = a[..., :3]
+    return a.astype(np.float64) / 255.0
+
+
 def read_envmap(path, clamp_bad_pixels: bool = False, notices: list | None = None,
-                hint: str = SUITE_CLAMP_HINT) -> np.ndarray:
+                hint: str = SUITE_CLAMP_HINT, ldr: tuple | None = None) -> np.ndarray:
     """An environment map: :func:`read_exr_rgb` plus the checks of an equirect radiance map.
 
     Refused, with one line naming the file: fewer than 8 x 4 texels; width not twice the height; texels
@@ -196,15 +230,22 @@ def read_envmap(path, clamp_bad_pixels: bool = False, notices: list | None = Non
     ``hint`` says which) -- then NaN and negative values become 0 and +inf the largest finite value
     of the map. Negatives within compression noise (:func:`clamp_noise`) are set to 0 first, always;
     ``notices``, if given, receives what was done (a dict).
+
+    ``ldr``: the map is an 8-bit LDR camera frame (:func:`read_ldr_frame`), lit through the real-time model's
+    inverse tone mapping ``(operator, boost, exponent, base)``
+    (:func:`realtime_model.inverse_tone_mapping.reconstruct_hdr` with k = 1: radiance in units of the
+    sensor's white); GT and model both get this reconstruction.
     """
+    if ldr is not None:
+        from realtime_model.inverse_tone_mapping import reconstruct_hdr
+        V = read_ldr_frame(path)
+        rgb = reconstruct_hdr(V, 1.0, *ldr).astype(np.float32)
+        _check_envmap_shape(path, rgb)
+        return rgb
     rgb, noise = clamp_noise(read_exr_rgb(path))
     if noise is not None and notices is not None:
         notices.append(noise)
-    H, W = rgb.shape[:2]
-    if W < MIN_ENVMAP[0] or H < MIN_ENVMAP[1]:
-        raise InputError(f"{path}: {W}x{H} texels: an env map needs at least {MIN_ENVMAP[0]}x{MIN_ENVMAP[1]}")
-    if W != 2 * H:
-        raise InputError(f"{path}: {W}x{H} texels: an equirectangular env map is twice as wide as high (2:1)")
+    _check_envmap_shape(path, rgb)
     bright = np.isfinite(rgb) & (rgb > MAX_RADIANCE)
     if bright.any():
         r, c = (int(x) for x in np.argwhere(bright.any(axis=-1))[0])
@@ -222,6 +263,14 @@ def read_envmap(path, clamp_bad_pixels: bool = False, notices: list | None = Non
         top = float(finite.max()) if finite.size else 0.0
         rgb = np.where(np.isnan(rgb) | (rgb < 0), 0.0, np.where(np.isposinf(rgb), top, rgb)).astype(np.float32)
     return rgb
+
+
+def _check_envmap_shape(path, rgb) -> None:
+    H, W = rgb.shape[:2]
+    if W < MIN_ENVMAP[0] or H < MIN_ENVMAP[1]:
+        raise InputError(f"{path}: {W}x{H} texels: an env map needs at least {MIN_ENVMAP[0]}x{MIN_ENVMAP[1]}")
+    if W != 2 * H:
+        raise InputError(f"{path}: {W}x{H} texels: an equirectangular env map is twice as wide as high (2:1)")
 
 
 def read_exr_any(path) -> np.ndarray:

@@ -239,6 +239,7 @@ class EnvmapRecord:
     stages: tuple | None = None  # the precomputed stages; None in files before schema version 5
     engine: dict | None = None  # engine-made data scored instead of the model's (validation.cases.engine_data)
     negatives_clamped: dict | None = None  # texels within compression noise set to 0 (validation.io.exr.clamp_noise)
+    ldr_frame: dict | None = None  # an 8-bit camera frame's inverse tone mapping (validation.cases.angle)
 
     def to_json(self) -> dict:
         out = {"name": self.name, "file": self.file, "rotation_deg": self.rotation_deg, "width": self.width,
@@ -256,6 +257,8 @@ class EnvmapRecord:
             out["engine"] = copy.deepcopy(self.engine)
         if self.negatives_clamped is not None:
             out["negatives_clamped"] = dict(self.negatives_clamped)
+        if self.ldr_frame is not None:
+            out["ldr_frame"] = dict(self.ldr_frame)
         return out
 
     @classmethod

@@ -41,6 +41,12 @@ def _envmap(em: dict) -> str:
         else "lights: not in these results"
     eng = engine_text(em.get("engine"))
     eng = f"<br><b>{esc(eng)}</b>" if eng else ""
+    frame = em.get("ldr_frame")
+    if frame:
+        itm = (f"{frame['itmo']}: α {frame['boost']:g}, n {frame['exponent']:g}, β {frame['base']:g}"
+               if frame["itmo"] == "iorns_rhee" else frame["itmo"])
+        eng += (f"<br><b>an 8-bit LDR camera frame, lit through inverse tone mapping ({esc(itm)}): the lighting itself "
+                f"is a reconstruction, and the scores are of the shading under it</b>")
     neg = em.get("negatives_clamped")
     if neg:
         eng += (f"<br>{neg['count']} slightly negative texels (down to {neg['most_negative']:.3g}, within "

@@ -59,6 +59,11 @@ def header(data, ctx) -> str:
         h.append("<p><b>These errors are of an engine's precomputation, not the model's own</b> (the ladder's "
                  "sh_diffuse, dp_filtered and lut_storage parts show each engine stage's share):<br>"
                  + "<br>".join(engine) + "</p>")
+    frames = [esc(em["name"]) for em in data["envmaps"] if em.get("ldr_frame")]
+    if frames:
+        h.append(f"<p><b>Lit by 8-bit LDR camera frames</b> ({', '.join(frames)}) through the model's inverse tone "
+                 "mapping: GT and model share that reconstruction, so these errors are of the shading, and the "
+                 "lighting itself is a reconstruction.</p>")
     for banner in (gt_check.suspect_banner(data), gate_banner(data, ctx.results_dir)):
         if banner is not None:
             h.append(banner)
