@@ -9,7 +9,9 @@
 # Idempotent: it installs what is missing and nothing else.
 #  1. libLLVM >= 16 for drjit's LLVM backend (Debian's libllvm19; needs root
 #     and apt-get). libLLVM 14/15 make drjit abort the process.
-#  2. a virtual environment in .venv with decorval installed (editable) and
+#  2. Debian's chromium, for the report's check in a real browser (test and
+#     nightly; without root the test skips and says so).
+#  3. a virtual environment in .venv with decorval installed (editable) and
 #     its test dependencies.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
@@ -34,6 +36,18 @@ apt_install() {
 if [ "$(uname -s)" = Linux ] && ! have_good_llvm; then
     apt_install libllvm19
     ldconfig
+fi
+
+# the report's browser check (tests/validation/report/test_browser.py); the tests skip it without one
+if [ "$(uname -s)" = Linux ] && ! command -v chromium >/dev/null 2>&1 && [ "${1:-}" != quick ]; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        say "installing chromium (the report's check in a real browser)"
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get install -y -qq chromium >/dev/null 2>&1 || { apt-get update -qq >/dev/null 2>&1 \
+            && apt-get install -y -qq chromium >/dev/null 2>&1; } || say "could not install chromium; its test skips"
+    else
+        say "no chromium and no root to install it: the report's browser test skips"
+    fi
 fi
 
 PY=${PYTHON:-python3}

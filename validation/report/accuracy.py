@@ -11,7 +11,7 @@ import matplotlib.ticker
 from realtime_model.tone_mapping import luminance
 
 from ..analysis.summary import rel_error
-from .page import cell_color, esc, figure_png, img, panel_grid, signed_pct, theta_headers
+from .page import cell_color, esc, figure_png, img, panel_grid, scale_legend, signed_pct, theta_headers
 
 #: What a cell of the accuracy tables holds.
 CELL_LEGEND = (
@@ -21,9 +21,10 @@ CELL_LEGEND = (
     "(against the exact irradiance of the plane; the rest is the specular split sum), and the largest "
     "display-referred difference over φ in 8-bit sRGB code values after the same tone mapping of GT and "
     "real-time values (below 0.5 an 8-bit display shows the same colour; settings <code>display.*</code>). "
-    "Colour: |mean error| from green (0%) to red (≥10%); grey and hatched: a cell with a GT-suspect case "
-    "(GT and exact reference disagree beyond noise in two independent checks), whose error is not the "
-    "shader's until the GT is fixed.</p>")
+    "Colour: |mean error| on a log scale, 0.1 %, 1 %, 10 % and 100 % equally spaced, orange where the "
+    "real-time value is above the GT and purple below (colour-blind safe); grey: within 2σ of the GT noise; "
+    "grey and hatched: a cell with a GT-suspect case (GT and exact reference disagree beyond noise in two "
+    "independent checks), whose error is not the shader's until the GT is fixed.</p>")
 #: Background of a cell holding a GT-suspect case: neutral and hatched, never an error colour.
 SUSPECT_STYLE = "background:repeating-linear-gradient(45deg,#d8d8d8 0 6px,#c4c4c4 6px 12px)"
 #: Ticks of the error axis (percent), linear within ±10 % and logarithmic beyond.
@@ -34,7 +35,7 @@ def _cell(s) -> str:
     if s is None:
         return "<td>–</td>"
     sus = s.get("suspect_phi") or []
-    style = SUSPECT_STYLE if sus else f"background:{cell_color(s['mean'])}"
+    style = SUSPECT_STYLE if sus else f"background:{cell_color(s['mean'], s['noise'])}"
     flag = (f"<span class='suspect'>GT-suspect @φ={', '.join(f'{p:g}°' for p in sus)}</span><br>" if sus else "")
     return (f"<td style='{style}'>{flag}<b>{signed_pct(s['mean'])}</b>"
             f"<br><span class='small'>worst {signed_pct(s['worst'])} @φ={s['worst_phi']:g}°"
@@ -48,7 +49,7 @@ def env_tables(data, ctx) -> str | None:
     """Per env map: mean relative error per material and view zenith, with worst φ, noise and SH part."""
     if not data["cases"]:
         return None
-    h = [CELL_LEGEND]
+    h = [CELL_LEGEND, scale_legend()]
     for e in ctx.envs:
         h.append(f"<h2>Env map <code>{esc(e)}</code>: error by material and view zenith θ</h2>"
                  "<table><tr><th class='l'>material</th>")

@@ -23,7 +23,7 @@ h1{font-size:1.6em} h2{font-size:1.25em;margin-top:2em;border-bottom:1px solid #
 table{border-collapse:collapse;margin:0.6em 0;font-size:0.9em}
 td,th{border:1px solid #ccc;padding:4px 8px;text-align:right;vertical-align:top}
 th{background:#f4f4f4} td.l,th.l{text-align:left}
-.small{color:#666;font-size:0.85em} .thumbs img{margin:4px;border:1px solid #ccc}
+.small{color:#555;font-size:0.85em} td .small{color:#333} .thumbs img{margin:4px;border:1px solid #ccc}
 .thumbs figure{display:inline-block;margin:0 8px 8px 0;text-align:center}
 img{max-width:100%;height:auto}
 .suspect{color:#800;font-weight:bold;font-size:0.85em}
@@ -76,11 +76,45 @@ def png_b64(data: bytes) -> str:
     return base64.b64encode(data).decode()
 
 
-def cell_color(rel: float) -> str:
-    """Background of a cell of relative error ``rel``: green (0) -> yellow (5 %) -> red (>= 10 %)."""
-    a = min(abs(rel) / 0.10, 1.0) if math.isfinite(rel) else 0.0
-    r, g = (int(120 + 135 * min(2 * a, 1)), int(220 - 150 * max(2 * a - 1, 0)))
-    return f"rgb({r},{g},120)"
+#: The error scale of every table cell: |error| on a log axis from :data:`SCALE_LOW` (white) to
+#: :data:`SCALE_HIGH` and beyond (full colour), orange for a real-time value above the GT, purple below
+#: (ColorBrewer's PuOr, a colour-blind-safe diverging pair), light enough for dark text throughout.
+SCALE_LOW, SCALE_HIGH = 0.001, 1.0
+_WHITE = (247, 247, 247)
+_HUE = {1: (230, 145, 56), -1: (153, 142, 195)}  # PuOr's orange and purple at the light end of their ramps
+#: Background of a cell whose error is within the GT's noise (|error| <= 2 GT standard errors).
+NOISE_GREY = "rgb(224,224,224)"
+
+
+def scale_position(rel: float) -> float:
+    """Where |rel| lies on the cells' log scale: 0 at :data:`SCALE_LOW` and below, 1 at :data:`SCALE_HIGH`
+    and above (0.1 %, 1 %, 10 % and 100 % are equally spaced)."""
+    if rel is None or not math.isfinite(rel) or abs(rel) <= SCALE_LOW:
+        return 0.0
+    return min(math.log10(abs(rel) / SCALE_LOW) / math.log10(SCALE_HIGH / SCALE_LOW), 1.0)
+
+
+def cell_color(rel: float, noise: float | None = None) -> str:
+    """Background of a cell of relative error ``rel``: white to orange (above the GT) or purple (below) by
+    :func:`scale_position`; grey when ``noise`` (the GT's relative standard error) is given and
+    |rel| <= 2 noise."""
+    if noise is not None and math.isfinite(noise) and rel is not None and math.isfinite(rel) \
+            and abs(rel) <= 2.0 * noise:
+        return NOISE_GREY
+    t = scale_position(rel)
+    end = _HUE[1 if (rel or 0.0) >= 0 else -1]
+    r, g, b = (round(w + (e - w) * t) for w, e in zip(_WHITE, end))
+    return f"rgb({r},{g},{b})"
+
+
+def scale_legend() -> str:
+    """The cells' colour scale as a strip of swatches with their |error|."""
+    cells = [("within GT noise", NOISE_GREY)]
+    for sign in (-1, 1):
+        for v in (0.001, 0.01, 0.1, 1.0):
+            cells.append((f"{'−' if sign < 0 else '+'}{100 * v:g}%{'+' if v == 1.0 else ''}", cell_color(sign * v)))
+    return ("<p class='small'>" + " ".join(f"<span style='background:{c};padding:1px 6px;border:1px solid #ccc;"
+                                            f"color:#222'>{esc(t)}</span>" for t, c in cells) + "</p>")
 
 
 def signed_pct(x, digits: int = 2) -> str:

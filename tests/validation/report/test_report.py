@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from validation.cli import main
@@ -141,3 +142,21 @@ def test_report_of_a_schema_version_2_file(tmp_path):
     html = out.read_text()
     assert "The exact reference against GT: mean z" in html and "over 18 cases" in html
     assert "imaged a strip of the table" in html and "class='warn'" not in html
+
+
+def test_the_error_scale_tells_12_from_109_percent_and_stays_readable():
+    """Log magnitude (1 %, 10 %, 100 % equally spaced), a hue per sign, grey within noise, and dark text
+    (#222) readable on every cell: WCAG contrast >= 4.5."""
+    from validation.report.page import NOISE_GREY, cell_color, scale_position
+    assert scale_position(0.01) == pytest.approx(1 / 3) and scale_position(0.1) == pytest.approx(2 / 3)
+    assert scale_position(1.0) == scale_position(8.4) == 1.0 and scale_position(0.0005) == 0.0
+    assert cell_color(0.12) != cell_color(1.09) and cell_color(0.12) != cell_color(-0.12)
+    assert cell_color(0.004, noise=0.003) == NOISE_GREY and cell_color(0.007, noise=0.003) != NOISE_GREY
+
+    def lum(css):
+        rgb = [int(v) / 255 for v in css[4:-1].split(",")]
+        lin = [c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in rgb]
+        return 0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2]
+    text = lum("rgb(34,34,34)")
+    for v in np.concatenate([-np.logspace(-4, 1, 30), np.logspace(-4, 1, 30)]):
+        assert (lum(cell_color(v)) + 0.05) / (text + 0.05) >= 4.5, v
