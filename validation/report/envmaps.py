@@ -63,9 +63,32 @@ def envmaps_section(data, ctx) -> str | None:
     return "\n".join(["<h2>Environment maps</h2><div class='thumbs'>", *map(_envmap, data["envmaps"]), "</div>"])
 
 
+def _value(v) -> str:
+    """A setting's value as a person writes it in a suite (TOML): true/false, numbers, strings, lists."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(map(_value, v)) + "]"
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def _flat(items: dict, prefix: str = "") -> list:
+    """``(dotted key, value)`` of a nested table, in order: the keys a suite's ``[settings]`` takes."""
+    out = []
+    for k, v in items.items():
+        if isinstance(v, dict):
+            out += _flat(v, f"{prefix}{k}.")
+        else:
+            out.append((f"{prefix}{k}", v))
+    return out
+
+
 def _rows(title: str, items: dict) -> list:
     return [f"<tr><th class='l' colspan=2>{title}</th></tr>"] + [
-        f"<tr><td class='l'>{esc(k)}</td><td class='l'>{esc(str(v))}</td></tr>" for k, v in items.items()]
+        f"<tr><td class='l'><code>{esc(k)}</code></td><td class='l'>{esc(_value(v))}</td></tr>"
+        for k, v in _flat(items)]
 
 
 def settings_section(data, ctx) -> str | None:

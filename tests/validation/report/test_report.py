@@ -160,3 +160,13 @@ def test_the_error_scale_tells_12_from_109_percent_and_stays_readable():
     text = lum("rgb(34,34,34)")
     for v in np.concatenate([-np.logspace(-4, 1, 30), np.logspace(-4, 1, 30)]):
         assert (lum(cell_color(v)) + 0.05) / (text + 0.05) >= 4.5, v
+
+
+def test_settings_are_a_table_of_suite_keys_not_python_dicts(tmp_path):
+    import gzip
+    root = Path(__file__).resolve().parents[3]
+    data = json.loads(gzip.decompress((root / "reports/baselines/quick/results.json.gz").read_bytes()))
+    html = build_report(data, tmp_path / "r.html").read_text()
+    assert "<code>specular.samples</code></td><td class='l'>32</td>" in html
+    assert "<code>ldr.capture</code></td><td class='l'>true</td>" in html
+    assert "{'" not in html and "True<" not in html
