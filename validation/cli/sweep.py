@@ -27,10 +27,11 @@ def add_parser(sub) -> None:
 
 def main(args) -> int:
     from ..config import load_suite
-    from ..config.vary import apply_sets, check_combinations, parse_target, parse_vary
+    from ..config.vary import apply_sets, check_combinations, check_sweep_knobs, parse_target, parse_vary
     suite = only_of(apply_sets(load_suite(args.suite), args.set), args)
     vary = parse_vary(args.vary)
     check_combinations(suite.settings, vary)  # every combination, before the GT renders
+    check_sweep_knobs(suite, vary)
     target = parse_target(args.target) if getattr(args, "target", None) else None
     from ..analysis.pareto import tune
     from ..report import build_sweep_report

@@ -80,7 +80,7 @@ from .materials import load_materials
 from .gate import load_gate
 from .options import load_settings, load_sweep, load_top_level
 from .specs import Suite, SuiteError
-from .vary import check_combinations
+from .vary import check_combinations, check_sweep_knobs
 
 
 def load_suite(path) -> Suite:
@@ -111,9 +111,11 @@ def load_suite(path) -> Suite:
     images = load_images(data.get("images"), decors, envs, path)
     gate = load_gate(data.get("gate"), path, [m.name for m in mats] + [getattr(d, "name", d) for d in images.decors]
                      if images else [m.name for m in mats])
-    return Suite(path=path.resolve(), envmaps=tuple(envs), materials=tuple(mats), theta_deg=theta_deg,
-                 phi_deg=phi_deg, settings=settings, physical_specs=physical_specs, images=images, gate=gate,
-                 engine_lut=engine_lut, **top)
+    suite = Suite(path=path.resolve(), envmaps=tuple(envs), materials=tuple(mats), theta_deg=theta_deg,
+                  phi_deg=phi_deg, settings=settings, physical_specs=physical_specs, images=images, gate=gate,
+                  engine_lut=engine_lut, **top)
+    check_sweep_knobs(suite, suite.pareto, f"{path}: pareto")
+    return suite
 
 
 #: The largest suite file read (a suite of 200,000 materials is about 25 MB).

@@ -51,6 +51,31 @@ def check_combinations(settings, vary, where: str = "--vary") -> None:
             raise InputError(f"{where} {exc}") from None
 
 
+def check_sweep_knobs(suite, vary, where: str = "--vary") -> None:
+    """Refuse a varied knob that changes nothing a sweep measures, with one line.
+
+    A sweep scores the real-time model's HDR luminance against the GT (through the map's LDR capture when
+    an ``ldr.*`` knob varies). ``display.*`` changes only display-referred metrics, ``ldr.capture`` only
+    whether a run's ladder has the capture step, and a stage's knobs nothing where no material of the suite
+    needs the stage (``sh.*``: all metals; ``dp.*``, ``specular.*``, ``lut.*``: no specular lobe)."""
+    from realtime_model.pipeline import stages_for
+    stages = set(stages_for(suite.materials))
+    if suite.images is not None:
+        stages |= {"sh", "dual_paraboloid", "lut"}
+    need = {"sh": "sh", "dp": "dual_paraboloid", "specular": "dual_paraboloid", "lut": "lut"}
+    for key, _ in vary:
+        group = key.partition(".")[0]
+        if group == "display":
+            raise InputError(f"{where} {key}: changes nothing a sweep scores (HDR luminance errors); display.* "
+                             f"changes the display-referred metrics of a run: decorval run --set {key}=...")
+        if key == "ldr.capture":
+            raise InputError(f"{where} ldr.capture: changes nothing a sweep scores; vary ldr.exposure_ev, ldr.bits, "
+                             f"ldr.itmo, ldr.boost, ldr.exponent or ldr.base to score the LDR capture")
+        if group in need and need[group] not in stages:
+            raise InputError(f"{where} {key}: changes nothing in this suite: none of its materials needs the "
+                             f"{need[group]} stage ({'all are metals' if group == 'sh' else 'none has a specular lobe'})")
+
+
 def parse_target(text: str):
     """``'p95_rel_error<=0.02'`` -> ``("p95_rel_error", 0.02)``."""
     m = re.fullmatch(r"\s*([a-z0-9_]+)\s*<=\s*([0-9.eE+-]+)\s*", text)

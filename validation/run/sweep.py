@@ -67,8 +67,9 @@ def render_gts(suite, cases, gt_cache=None, progress=sys.stderr) -> list:
     return out
 
 
-def _rel_errors(harness, cases, gts) -> tuple:
-    """Relative luminance error of every case under ``harness``'s settings, and the measured costs (ms)."""
+def _rel_errors(harness, cases, gts, through_ldr: bool = False) -> tuple:
+    """Relative luminance error of every case under ``harness``'s settings, and the measured costs (ms);
+    ``through_ldr``: the model lit by the map's LDR capture (what ``ldr.*`` knobs change), not the map."""
     rel = np.zeros(len(cases))
     pre_ms, shade_ms, lut_ms = [], [], []
     by_env: dict = {}
@@ -76,7 +77,7 @@ def _rel_errors(harness, cases, gts) -> tuple:
         by_env.setdefault(case.envmap.name, []).append(i)
     for idx in by_env.values():
         env = cases[idx[0]].envmap
-        pre = harness.precomputed(env)
+        pre = harness.ldr_precomputed(env)[0] if through_ldr else harness.precomputed(env)
         pre_ms.append(precompute_ms(pre))
         lut_ms.append(1000.0 * pre.seconds["lut"])
         if not shade_ms:  # the shading cost does not depend on the map: time it once per setting
@@ -112,7 +113,7 @@ def run_sweep(suite, vary: list, out_dir, progress=sys.stderr, gts=None, gt_cach
         except ValueError as exc:
             raise InputError(f"--vary {exc}") from None
         harness = RealtimeHarness(settings, store_beside(gt_cache), precompute_stages(suite))
-        rel, pre_ms, shade_ms, lut_ms = _rel_errors(harness, cases, gts)
+        rel, pre_ms, shade_ms, lut_ms = _rel_errors(harness, cases, gts, any(k.startswith("ldr.") for k in keys))
         point = {"settings": overrides, **accuracy(rel.tolist()), "precompute_ms": float(np.mean(pre_ms)),
                  "shade_ms_per_mpx": float(np.mean(shade_ms)),
                  "frame_ms": float(np.mean(pre_ms) + np.mean(shade_ms)), "lut_ms": float(max(lut_ms)),

@@ -72,3 +72,25 @@ def test_tune_with_unreachable_target_exits_1(mini, tmp_path, capsys):
                "--out", str(tmp_path / "t"), "--quiet"])
     assert rc == 1
     assert "no setting meets" in capsys.readouterr().err
+
+
+def test_ldr_knobs_score_the_capture_and_knobs_that_change_nothing_are_refused(mini, tmp_path, capsys):
+    """ldr.exposure_ev gave the same p95 for every value (the sweep scored only the HDR model): now each value
+    scores the model lit by the map's LDR capture; display.*, ldr.capture and a stage no material needs are
+    refused with one line."""
+    out = tmp_path / "ev"
+    assert main(["sweep", str(mini), "--vary", "ldr.exposure_ev=-4,0", "--out", str(out), "--quiet"]) == 0
+    p95 = [p["p95_rel_error"] for p in json.loads((out / "sweep.json").read_text())["points"]]
+    assert abs(p95[0] - p95[1]) > 1e-3, p95
+    capsys.readouterr()
+    for vary, needle in (("display.exposure_ev=-1,1", "display.exposure_ev: changes nothing a sweep scores"),
+                         ("ldr.capture=true,false", "ldr.capture: changes nothing a sweep scores")):
+        assert main(["sweep", str(mini), "--vary", vary, "--out", str(tmp_path / "x"), "--quiet"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert needle in err and "\n" not in err, err
+    lambertian = tmp_path / "lam.toml"
+    from conftest import PLASTER, _suite_toml
+    lambertian.write_text(_suite_toml(materials=(PLASTER,), top="ladder = false"))
+    assert main(["sweep", str(lambertian), "--vary", "specular.samples=8,32", "--out", str(tmp_path / "y"),
+                 "--quiet"]) == 2
+    assert "none has a specular lobe" in capsys.readouterr().err
