@@ -88,7 +88,7 @@ def suite_image_cases(suite) -> list:
     from .decor import decor_maps
     from .views import named_views
     im = suite.images
-    views = named_views()
+    views = {**named_views(), **{v.name: View(v.name, v.eye, v.light) for v in im.custom_views}}
     maps = {d.name: decor_maps(d) for d in im.decors}
     return [(ImageCase(maps[d.name], e, views[v]), d) for e in im.envmaps for d in im.decors for v in im.views]
 

@@ -56,6 +56,8 @@ MAX_THETA_DEG = 89.9
 MAX_TURN_DEG = 360.0
 MAX_COORD_M = 1000.0
 MIN_LIGHT_Z_M = 1e-3
+#: Lowest eye of a [[views]] table (metres above the table): the off-axis camera looks down through the display.
+MIN_EYE_Z_M = 0.01
 MAX_INTENSITY = 1e6
 MIN_CUTOFF_DEG = 0.5
 MIN_RAMP_DEG = 0.1

@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import os
 
+from realtime_model.lights import SpotLight
+
 from ..io.errors import InputError
 from . import bounds as B
-from .checks import beside, check_name, number, pair_m, required, rgb, shown, string, tables, unknown_keys
+from .checks import beside, check_name, number, pair_m, required, rgb, shown, string, tables, unknown_keys, vec3
 from .materials import conductor_names
 from .names import PROCEDURAL_DECORS, VIEW_NAMES
-from .specs import DecorSpec, ImagesSpec, SuiteError
+from .specs import DecorSpec, ImagesSpec, SuiteError, ViewSpec
 
 
 def load_decors(items, f) -> dict:
@@ -75,11 +77,39 @@ def _folder(d: dict, name: str, uniform: tuple, cond, f, k) -> DecorSpec:
     return spec
 
 
-def load_images(tab, decors: dict, envs: list, f):
+def load_views(items, lights: dict, f) -> dict:
+    """``[[views]]`` (optional): ``{name: ViewSpec}``, each an eye position (``eye = [x, y, z]``, metres above the
+    table) and an optional ``light``, the name of a spot light of ``[[lights]]`` (the flashlight)."""
+    out = {}
+    for k, t in tables(items, f, "views"):
+        unknown_keys(t, {"name", "eye", "light"}, f, k)
+        required(t, ("name", "eye"), f, k)
+        name = check_name(t["name"], f, k + "name")
+        if name in out or name in VIEW_NAMES:
+            raise SuiteError(f"{f}: {k}name = {shown(name)}: a view of that name exists (the presets: "
+                             f"{', '.join(VIEW_NAMES)}); each name once")
+        eye = vec3(t["eye"], f, k + "eye", -B.MAX_COORD_M, B.MAX_COORD_M)
+        if eye[2] < B.MIN_EYE_Z_M:
+            raise SuiteError(f"{f}: {k}eye = {list(eye)}: the eye looks at the table from above it "
+                             f"(z >= {B.MIN_EYE_Z_M:g} m)")
+        light = t.get("light")
+        if light is not None and (not isinstance(light, str) or light not in lights):
+            raise SuiteError(f"{f}: {k}light = {shown(light)}: the name of one of [[lights]] "
+                             f"(defined: {shown(', '.join(lights) or 'none', 200)})")
+        if light is not None and not isinstance(lights[light], SpotLight):
+            raise SuiteError(f"{f}: {k}light = {shown(light)}: a view's light is a spot light (the tracked "
+                             f"flashlight); a point light belongs to an env map's lights")
+        out[name] = ViewSpec(name, tuple(float(x) for x in eye), lights[light] if light else None)
+    return out
+
+
+def load_images(tab, decors: dict, envs: list, f, views: dict | None = None):
     """``[images]`` (optional): the ImagesSpec, or None.
 
-    Its names refer to ``decors`` (or the procedural decors), ``envs`` and the named views.
+    Its names refer to ``decors`` (or the procedural decors), ``envs`` and the views: the named presets
+    and the suite's ``[[views]]`` (``views``, from :func:`load_views`).
     """
+    views = views or {}
     if tab is None:
         return None
     if not isinstance(tab, dict):
@@ -99,7 +129,7 @@ def load_images(tab, decors: dict, envs: list, f):
     ds = names("decors", list(dict.fromkeys([*decors, *PROCEDURAL_DECORS])), "decors")
     specs = tuple(decors[d] if d in decors else DecorSpec(d, d) for d in ds)
     ev = names("envmaps", [e.name for e in envs], "[[envmaps]] names")
-    vw = names("views", list(VIEW_NAMES), "named views")
+    vw = names("views", list(VIEW_NAMES) + list(views), "views (presets or [[views]] names)")
     width = int(number(tab.get("width", 96), f, "images.width", 8, B.MAX_FILM_SIDE, integer=True))
     spp = int(number(tab.get("spp", 256), f, "images.spp", 2, B.MAX_SPP, integer=True))
     ts = pair_m(tab.get("table_size_m", [1.2, 0.7]), f, "images.table_size_m", "[width, depth]", *B.TABLE_RANGE_M)
@@ -107,4 +137,5 @@ def load_images(tab, decors: dict, envs: list, f):
         raise SuiteError(f"{f}: images.table_size_m = {list(ts)}: with width = {width} the film would be "
                          f"{round(width * ts[1] / ts[0])} pixels high; at most {B.MAX_FILM_SIDE}")
     target = float(number(tab.get("noise_target", 0.05), f, "images.noise_target", 1e-4, 1.0))
-    return ImagesSpec(specs, tuple(e for e in envs if e.name in ev), vw, width, spp, ts, target)
+    return ImagesSpec(specs, tuple(e for e in envs if e.name in ev), vw, width, spp, ts, target,
+                      tuple(views[v] for v in vw if v in views))

@@ -17,7 +17,7 @@ def load_top_level(data: dict, f) -> dict:
     """
     unknown_keys(data, {"name", "spp", "gt_pixels", "gt_seed", "ladder", "cross_check", "pareto", "physical",
                         "settings", "envmaps", "lights", "materials", "sweep", "decors", "images", "stability",
-                        "gate", "clamp_bad_pixels"}, f, "")
+                        "gate", "clamp_bad_pixels", "views"}, f, "")
     required(data, ("name", "spp", "envmaps", "materials", "sweep"), f, "")
     name = check_name(data["name"], f, "name")
     spp = number(data["spp"], f, "spp", lo=2, hi=MAX_SPP, integer=True)

@@ -85,6 +85,16 @@ class DecorSpec:
 
 
 @dataclass(frozen=True)
+class ViewSpec:
+    """A ``[[views]]`` table: a tracked eye position (metres, table frame: the table's centre at the origin, Z
+    up) and, optionally, a light of the suite's ``[[lights]]`` that shines with it (a flashlight)."""
+
+    name: str
+    eye: tuple
+    light: object = None  # a realtime_model.lights PointLight or SpotLight, or None
+
+
+@dataclass(frozen=True)
 class ImagesSpec:
     decors: tuple
     envmaps: tuple
@@ -93,6 +103,7 @@ class ImagesSpec:
     spp: int = 256
     table_size_m: tuple = (1.2, 0.7)
     noise_target: float = 0.05
+    custom_views: tuple = ()  # the ViewSpecs of the suite's [[views]] among ``views``
 
 
 @dataclass(frozen=True)

@@ -56,6 +56,10 @@ cases are the product materials x envmaps x theta x phi. Keys::
     spp = 256
     table_size_m = [1.2, 0.7]
     noise_target = 0.05            # median per-pixel GT relative standard error to aim for
+    [[views]]                      # optional: image views by the tracked eye (metres, table frame, Z up)
+    name = "seated_left"
+    eye = [-0.4, -0.5, 0.45]
+    light = "flashlight"           # optional: one of [[lights]], shining with this view
     [sweep]
     theta_deg = [0, 30, 60, 75, 85]  # each in [0, 90)
     phi_deg = [0, 90, 180, 270]
@@ -73,7 +77,7 @@ from ..io.files import read_input
 
 from .bounds import MAX_CASES
 from .checks import boolean, unique_names
-from .decors import load_decors, load_images
+from .decors import load_decors, load_images, load_views
 from .engine import load_engine_lut
 from .lighting import load_envmaps, load_lights
 from .materials import load_materials
@@ -108,7 +112,7 @@ def load_suite(path) -> Suite:
     settings = load_settings(settings_table, path)
     check_combinations(settings, top["pareto"], f"{path}: pareto")
     decors = load_decors(data.get("decors", []), path)
-    images = load_images(data.get("images"), decors, envs, path)
+    images = load_images(data.get("images"), decors, envs, path, load_views(data.get("views", []), lights, path))
     gate = load_gate(data.get("gate"), path, [m.name for m in mats] + [getattr(d, "name", d) for d in images.decors]
                      if images else [m.name for m in mats])
     suite = Suite(path=path.resolve(), envmaps=tuple(envs), materials=tuple(mats), theta_deg=theta_deg,
