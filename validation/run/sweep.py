@@ -12,7 +12,8 @@ for every combination of the varied settings (the cartesian product of the
   a second, warm call,
   and the shading time of one million pixels (a batch of random views,
   timed after a warm-up call so that JIT compilation is not counted);
-  ``frame_ms`` is their sum, the time to relight a 1-megapixel view of the
+  ``frame_ms`` is their sum (the median of :data:`TIMING_REPEATS` timings, ``frame_ms_range`` their range;
+  ``pareto`` and ``ties`` from :func:`validation.analysis.pareto.mark_front`), the time to relight a 1-megapixel view of the
   decor for a new capture.
 
 Tuning (:func:`validation.analysis.pareto.tune`) picks, among the combinations that meet a target such as
@@ -31,6 +32,7 @@ from realtime_model import pipeline as _pipe
 from realtime_model._dr import vec3_from_numpy
 from realtime_model.tone_mapping import luminance
 
+from ..analysis.pareto import mark_front
 from ..analysis.summary import accuracy
 from ..cases.angle import gt_request
 from ..cases.angle import precompute_stages
@@ -67,8 +69,13 @@ def render_gts(suite, cases, gt_cache=None, progress=sys.stderr) -> list:
     return out
 
 
+#: Timings of each point's precomputation and shading (after the warm-up): their range is the point's cost spread.
+TIMING_REPEATS = 3
+
+
 def _rel_errors(harness, cases, gts, through_ldr: bool = False) -> tuple:
-    """Relative luminance error of every case under ``harness``'s settings, and the measured costs (ms);
+    """Relative luminance error of every case under ``harness``'s settings, and the measured costs (ms):
+    :data:`TIMING_REPEATS` timings of each map's precomputation and of the shading (lists of lists);
     ``through_ldr``: the model lit by the map's LDR capture (what ``ldr.*`` knobs change), not the map."""
     rel = np.zeros(len(cases))
     pre_ms, shade_ms, lut_ms = [], [], []
@@ -78,10 +85,10 @@ def _rel_errors(harness, cases, gts, through_ldr: bool = False) -> tuple:
     for idx in by_env.values():
         env = cases[idx[0]].envmap
         pre = harness.ldr_precomputed(env)[0] if through_ldr else harness.precomputed(env)
-        pre_ms.append(precompute_ms(pre))
+        pre_ms.append([precompute_ms(pre) for _ in range(TIMING_REPEATS)])
         lut_ms.append(1000.0 * pre.seconds["lut"])
         if not shade_ms:  # the shading cost does not depend on the map: time it once per setting
-            shade_ms.append(shading_ms_per_mpx(pre, cases[idx[0]].material))
+            shade_ms = [shading_ms_per_mpx(pre, cases[idx[0]].material) for _ in range(TIMING_REPEATS)]
         groups: dict = {}
         for i in idx:
             groups.setdefault(cases[i].material.name, []).append(i)
@@ -114,14 +121,17 @@ def run_sweep(suite, vary: list, out_dir, progress=sys.stderr, gts=None, gt_cach
             raise InputError(f"--vary {exc}") from None
         harness = RealtimeHarness(settings, store_beside(gt_cache), precompute_stages(suite))
         rel, pre_ms, shade_ms, lut_ms = _rel_errors(harness, cases, gts, any(k.startswith("ldr.") for k in keys))
-        point = {"settings": overrides, **accuracy(rel.tolist()), "precompute_ms": float(np.mean(pre_ms)),
-                 "shade_ms_per_mpx": float(np.mean(shade_ms)),
-                 "frame_ms": float(np.mean(pre_ms) + np.mean(shade_ms)), "lut_ms": float(max(lut_ms)),
+        pre_r = np.mean(np.array(pre_ms), axis=0)  # per repeat: the mean over the maps
+        frames = pre_r + np.array(shade_ms)
+        point = {"settings": overrides, **accuracy(rel.tolist()), "precompute_ms": float(np.median(pre_r)),
+                 "shade_ms_per_mpx": float(np.median(shade_ms)), "frame_ms": float(np.median(frames)),
+                 "frame_ms_range": [float(frames.min()), float(frames.max())], "lut_ms": float(max(lut_ms)),
                  "rel_error": rel.tolist()}
         points.append(point)
         if progress is not None:
             print(f"[{ci + 1}/{len(combos)}] {overrides}: p95 |rel| {100 * point['p95_rel_error']:.2f}%, "
                   f"frame {point['frame_ms']:.0f} ms", file=progress, flush=True)
+    mark_front(points)
     data = {"schema_version": SWEEP_SCHEMA_VERSION, "kind": "sweep",
             "suite": {"name": suite.name, "file": str(suite.path), "spp": suite.spp, "gt_pixels": suite.gt_pixels},
             "versions": versions(), "base_settings": suite.settings.as_dict(), "vary": [[k, v] for k, v in vary],

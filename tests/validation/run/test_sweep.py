@@ -94,3 +94,30 @@ def test_ldr_knobs_score_the_capture_and_knobs_that_change_nothing_are_refused(m
     assert main(["sweep", str(lambertian), "--vary", "specular.samples=8,32", "--out", str(tmp_path / "y"),
                  "--quiet"]) == 2
     assert "none has a specular lobe" in capsys.readouterr().err
+
+
+def test_timing_noise_does_not_split_equal_errors_on_the_front():
+    """Two points of the same error whose timings overlap are ties: both stay on the front, each naming the
+    other; a point clearly cheaper and no worse dominates; an overlapping one with a lower error too."""
+    from validation.analysis.pareto import mark_front, pareto_front
+    pts = [{"frame_ms": 10.0, "frame_ms_range": [9.0, 11.5], "p95_rel_error": 0.05},
+           {"frame_ms": 11.0, "frame_ms_range": [10.0, 12.0], "p95_rel_error": 0.05},   # a tie with 0
+           {"frame_ms": 20.0, "frame_ms_range": [19.0, 21.0], "p95_rel_error": 0.05},   # clearly dearer, no better
+           {"frame_ms": 20.5, "frame_ms_range": [19.5, 22.0], "p95_rel_error": 0.01},   # dearer and better: front
+           {"frame_ms": 21.0, "frame_ms_range": [20.0, 23.0], "p95_rel_error": 0.02}]   # overlaps 3, worse error
+    assert pareto_front(pts) == [0, 1, 3]
+    mark_front(pts)
+    assert [p["pareto"] for p in pts] == [True, True, False, True, False]
+    assert pts[0]["ties"] == [1] and pts[1]["ties"] == [0] and pts[3]["ties"] == []
+    # without ranges (older sweep.json files) the value alone decides, as before
+    assert pareto_front([{"frame_ms": 1.0, "p95_rel_error": 0.1}, {"frame_ms": 2.0, "p95_rel_error": 0.1}]) == [0]
+
+
+def test_sweep_json_marks_the_front_and_each_points_timing_spread(mini, tmp_path):
+    out = tmp_path / "s"
+    assert main(["sweep", str(mini), "--vary", "specular.samples=4,16,64", "--out", str(out), "--quiet"]) == 0
+    pts = json.loads((out / "sweep.json").read_text())["points"]
+    for p in pts:
+        lo, hi = p["frame_ms_range"]
+        assert lo <= p["frame_ms"] <= hi and isinstance(p["pareto"], bool) and isinstance(p["ties"], list)
+    assert any(p["pareto"] for p in pts)
