@@ -20,3 +20,17 @@ def test_the_readme_python_api_example_runs(monkeypatch):
     result = runner.summarize(verbose=False)
     assert result.failed == 0, f"{result.failed} of {result.attempted} README examples failed (output above)"
     assert os.getcwd() == str(ROOT)
+
+
+def test_the_suites_say_the_times_the_readme_says():
+    """quick.toml said seven minutes where the README said four: the shipped suites' own comments now state
+    the README's figures."""
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    quick = " ".join(ln.lstrip("# ") for ln in (ROOT / "scenes/suites/quick.toml").read_text().splitlines()
+                     if ln.startswith("#"))
+    nightly = " ".join(ln.lstrip("# ") for ln in (ROOT / "scenes/suites/nightly.toml").read_text().splitlines()
+                       if ln.startswith("#"))
+    assert "about five and a half minutes on 2 cores the first time" in readme
+    assert "About five and a half minutes on 2 cores the first time" in quick and "a minute and a half" in quick
+    assert "80 min on 2 cores when its GT has to be rendered" in readme
+    assert "About 80 minutes on 2 cores when its GT has to be rendered" in nightly
