@@ -75,12 +75,16 @@ def envmap_thumbnail_png(rgb: np.ndarray, width: int = 256) -> bytes:
     return display_png(small, 0.18 / key)
 
 
-def error_png(gt: np.ndarray, rt: np.ndarray, limit: float = 0.25) -> bytes:
-    """False colour of the signed relative luminance error, blue -limit ... white 0 ... red +limit."""
-    import matplotlib
-    rel = (luminance(rt) - luminance(gt)) / np.maximum(luminance(gt), 1e-12)
-    rgba = matplotlib.colormaps["RdBu_r"](np.clip(rel / limit * 0.5 + 0.5, 0.0, 1.0))
-    return png_bytes(np.round(255 * rgba[..., :3]).astype(np.uint8))
+def error_png(gt: np.ndarray, rt: np.ndarray, gt_se: np.ndarray | None = None) -> bytes:
+    """False colour of the signed relative luminance error on the report's error scale
+    (:mod:`validation.analysis.error_scale`: log magnitude, orange above the GT, purple below), grey where
+    the difference is within 2 of the GT's per-pixel standard errors ``gt_se`` (luminance), so noise does
+    not look like error."""
+    from ..analysis.error_scale import error_rgb
+    y_gt, y_rt = luminance(gt), luminance(rt)
+    rel = (y_rt - y_gt) / np.maximum(y_gt, 1e-12)
+    within = None if gt_se is None else np.abs(y_rt - y_gt) <= 2.0 * np.asarray(gt_se)
+    return png_bytes(np.round(error_rgb(rel, within)).astype(np.uint8))
 
 
 def suite_image_cases(suite) -> list:
@@ -108,7 +112,7 @@ def _write(out_dir: Path, stem: str, gt, rt, gt_se, exposure: float) -> dict:
         write_exr_rgb(p, arr)
         files[tag] = str(p.relative_to(out_dir))
     for tag, png in (("gt_png", display_png(gt, exposure)), ("rt_png", display_png(rt, exposure)),
-                     ("error_png", error_png(gt, rt))):
+                     ("error_png", error_png(gt, rt, gt_se))):
         p = d / f"{stem}_{tag[:-4]}.png"
         p.write_bytes(png)
         files[tag] = str(p.relative_to(out_dir))

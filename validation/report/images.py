@@ -2,7 +2,7 @@
 and error pictures side by side (the PNGs the run wrote beside the results)."""
 from __future__ import annotations
 
-from .page import cell_color, esc, img, png_b64, signed_pct
+from .page import cell_color, esc, img, png_b64, scale_legend, signed_pct
 
 INTRO = ("<p>The decor covers the table's display; the eye is tracked and the camera is Kooima's off-axis "
          "projection through the display (the seed's figure-6 views and grazing ones). GT and real-time shader "
@@ -70,14 +70,21 @@ def _png(results_dir, rel) -> bytes:
     return data
 
 
+#: Width of each picture of an image case on the page (CSS pixels; a small film is scaled up, pixelated).
+PANEL_PX = 360
+
+
 def _pictures(r, results_dir) -> str:
-    """GT, real-time and error PNGs of one image case, read from the results directory."""
+    """GT, real-time and error PNGs of one image case, read from the results directory; each links to its
+    file (the film's own pixels, to open at full size)."""
     try:
-        pngs = [(alt, _png(results_dir, r["files"][key])) for alt, key in PICTURES]
-        attrs = f"width='{3 * int(r['width'])}' style='image-rendering:pixelated'"
+        pngs = [(alt, _png(results_dir, r["files"][key]), r["files"][key]) for alt, key in PICTURES]
+        attrs = f"width='{max(PANEL_PX, int(r['width']))}' style='image-rendering:pixelated'"
     except (KeyError, OSError, TypeError, ValueError):  # older results, or files moved away: the table still stands
         return f"<figure>(images of {esc(r['decor'])} / {esc(r['view'])} not found)</figure>"
-    return (f"<figure>{''.join(img(alt, png_b64(png), attrs) for alt, png in pngs)}<figcaption>"
+    links = "".join(f"<a href='{esc(rel)}' target='_blank' title='{esc(alt)}: open at full film size'>"
+                    f"{img(alt, png_b64(png), attrs)}</a>" for alt, png, rel in pngs)
+    return (f"<figure>{links}<figcaption>"
             f"<code>{esc(r['decor'])}</code> / <code>{esc(r['envmap'])}</code> / <code>{esc(r['view'])}</code>"
             "</figcaption></figure>")
 
@@ -91,8 +98,11 @@ def images_section(data, ctx) -> str | None:
     h += [_row(r) for r in ims]
     h.append("</table>")
     h += _noise(data.get("images_noise"))
-    h.append("<p class='small'>Thumbnails: GT, real-time (Reinhard, the env map's key exposure) and the "
-             "signed relative error (blue −25 % … white 0 … red +25 %).</p><div class='thumbs'>")
+    h.append("<p class='small'>GT, real-time (Reinhard, the env map's key exposure) and the signed relative "
+             "luminance error on the tables' scale (log magnitude; orange above the GT, purple below), grey where "
+             "the difference is within 2σ of the GT's per-pixel noise. Click a picture for its file.</p>")
+    h.append(scale_legend())
+    h.append("<div class='thumbs'>")
     h += [_pictures(r, ctx.results_dir) for r in ims]
     h.append("</div>")
     return "\n".join(h)

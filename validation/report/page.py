@@ -76,34 +76,24 @@ def png_b64(data: bytes) -> str:
     return base64.b64encode(data).decode()
 
 
-#: The error scale of every table cell: |error| on a log axis from :data:`SCALE_LOW` (white) to
-#: :data:`SCALE_HIGH` and beyond (full colour), orange for a real-time value above the GT, purple below
-#: (ColorBrewer's PuOr, a colour-blind-safe diverging pair), light enough for dark text throughout.
-SCALE_LOW, SCALE_HIGH = 0.001, 1.0
-_WHITE = (247, 247, 247)
-_HUE = {1: (230, 145, 56), -1: (153, 142, 195)}  # PuOr's orange and purple at the light end of their ramps
 #: Background of a cell whose error is within the GT's noise (|error| <= 2 GT standard errors).
 NOISE_GREY = "rgb(224,224,224)"
 
 
 def scale_position(rel: float) -> float:
-    """Where |rel| lies on the cells' log scale: 0 at :data:`SCALE_LOW` and below, 1 at :data:`SCALE_HIGH`
-    and above (0.1 %, 1 %, 10 % and 100 % are equally spaced)."""
-    if rel is None or not math.isfinite(rel) or abs(rel) <= SCALE_LOW:
-        return 0.0
-    return min(math.log10(abs(rel) / SCALE_LOW) / math.log10(SCALE_HIGH / SCALE_LOW), 1.0)
+    """Where |rel| lies on the cells' log scale (:func:`validation.analysis.error_scale.position`)."""
+    from ..analysis.error_scale import position
+    return float(position(rel if rel is not None else float("nan")))
 
 
 def cell_color(rel: float, noise: float | None = None) -> str:
-    """Background of a cell of relative error ``rel``: white to orange (above the GT) or purple (below) by
-    :func:`scale_position`; grey when ``noise`` (the GT's relative standard error) is given and
-    |rel| <= 2 noise."""
-    if noise is not None and math.isfinite(noise) and rel is not None and math.isfinite(rel) \
-            and abs(rel) <= 2.0 * noise:
-        return NOISE_GREY
-    t = scale_position(rel)
-    end = _HUE[1 if (rel or 0.0) >= 0 else -1]
-    r, g, b = (round(w + (e - w) * t) for w, e in zip(_WHITE, end))
+    """Background of a cell of relative error ``rel`` on the error scale (:mod:`validation.analysis.error_scale`):
+    white to orange (above the GT) or purple (below); grey when ``noise`` (the GT's relative standard error)
+    is given and |rel| <= 2 noise."""
+    from ..analysis.error_scale import error_rgb
+    v = float("nan") if rel is None else float(rel)
+    within = noise is not None and math.isfinite(noise) and math.isfinite(v) and abs(v) <= 2.0 * noise
+    r, g, b = (int(round(c)) for c in error_rgb(v, within))
     return f"rgb({r},{g},{b})"
 
 

@@ -169,3 +169,19 @@ def test_image_gt_and_realtime_see_the_same_footprint_at_grazing_with_the_flashl
     np.testing.assert_allclose(rt[lit], gt[lit], rtol=1e-3)
     # the light changes across the picture by far more than that: a footprint mismatch would show
     assert gt[lit].max() / gt[lit].min() > 2
+
+
+def test_the_error_image_greys_what_the_gt_noise_explains_and_scales_the_rest_by_log_magnitude():
+    """The signed error map saturated at +-25 % with no noise mask: noise and error looked alike."""
+    import io
+
+    from PIL import Image
+    from validation.analysis.error_scale import GREY
+    from validation.cases.image import error_png
+    gt = np.ones((2, 3, 3))
+    rt = gt * np.array([1.005, 1.12, 2.09, 0.995, 0.88, 0.5])[:, None].reshape(2, 3, 1)
+    se = np.full((2, 3), 0.004)  # 2 sigma = 0.8 %: the +-0.5 % pixels are noise
+    px = np.asarray(Image.open(io.BytesIO(error_png(gt, rt, se)))).reshape(6, 3)
+    assert (px[0] == GREY).all() and (px[3] == GREY).all()
+    assert not (px[1] == px[2]).all()  # +12 % and +109 % look different
+    assert px[1][0] > px[1][2] and px[4][2] > px[4][0]  # orange above the GT, purple below

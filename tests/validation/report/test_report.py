@@ -2,6 +2,7 @@
 are left out."""
 import ast
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -61,7 +62,10 @@ def test_report_from_results_alone_without_mitsuba(run_dir):
     html = html_path.read_text()
     assert "<img alt='interior' src='data:image/png;base64," in html  # the thumbnail stored in the results
     for alt in ("gt", "rt", "error"):
-        assert f"<img alt='{alt}' width='48' style='image-rendering:pixelated' src='data:image/png;base64," in html
+        # each picture large (a small film scaled up, pixelated) and a link to its file, to open at full size
+        assert f"<img alt='{alt}' width='360' style='image-rendering:pixelated' src='data:image/png;base64," in html
+        assert re.search(rf"<a href='images/[^']+_{alt}\.png' target='_blank' title='{alt}: open at full film size'>"
+                         rf"<img alt='{alt}'", html)
     assert "not found" not in html and "no thumbnail" not in html
     for h in HEADINGS:
         assert h in html, h
