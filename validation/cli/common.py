@@ -52,6 +52,29 @@ def only_of(suite, args):
     return filter_suite(suite, parse_only(args.only))
 
 
+def add_case_args(sp) -> None:
+    """The suite and the one case of it that a command works on (``decompose``, ``export-case``)."""
+    from ..config.bounds import MAX_THETA_DEG, MAX_TURN_DEG
+    sp.add_argument("suite", help="suite TOML file (materials, env maps, settings)")
+    sp.add_argument("--material", required=True)
+    sp.add_argument("--envmap", required=True)
+    sp.add_argument("--theta", type=bounded(0.0, MAX_THETA_DEG), required=True, help="view zenith angle, degrees")
+    sp.add_argument("--phi", type=bounded(-MAX_TURN_DEG, MAX_TURN_DEG), default=0.0, help="view azimuth, degrees")
+
+
+def case_of(suite, args):
+    """The :class:`validation.config.Case` that ``--material``, ``--envmap``, ``--theta`` and ``--phi`` name
+    (one line, exit 2, for a name the suite lacks)."""
+    from ..config import Case
+    mats = {m.name: m for m in suite.materials}
+    envs = {e.name: e for e in suite.envmaps}
+    if args.material not in mats:
+        raise InputError(f"{args.suite}: --material {shown(args.material)}: not in the suite (has: {', '.join(mats)})")
+    if args.envmap not in envs:
+        raise InputError(f"{args.suite}: --envmap {shown(args.envmap)}: not in the suite (has: {', '.join(envs)})")
+    return Case(mats[args.material], envs[args.envmap], args.theta, args.phi)
+
+
 def add_set_arg(sp) -> None:
     sp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a real-time setting, e.g. specular.samples=64 (repeatable)")

@@ -2,18 +2,12 @@
 from __future__ import annotations
 
 
-from ..config.bounds import MAX_THETA_DEG, MAX_TURN_DEG
-from ..io.errors import InputError, shown
-from .common import add_gt_cache_args, add_set_arg, bounded, gt_cache
+from .common import add_case_args, add_gt_cache_args, add_set_arg, case_of, gt_cache
 
 
 def add_parser(sub) -> None:
     dc = sub.add_parser("decompose", help="the approximation ladder of one case")
-    dc.add_argument("suite", help="suite TOML file (materials, env maps, settings)")
-    dc.add_argument("--material", required=True)
-    dc.add_argument("--envmap", required=True)
-    dc.add_argument("--theta", type=bounded(0.0, MAX_THETA_DEG), required=True, help="view zenith angle, degrees")
-    dc.add_argument("--phi", type=bounded(-MAX_TURN_DEG, MAX_TURN_DEG), default=0.0, help="view azimuth, degrees")
+    add_case_args(dc)
     dc.add_argument("--json", action="store_true")
     add_set_arg(dc)
     add_gt_cache_args(dc)
@@ -21,22 +15,17 @@ def add_parser(sub) -> None:
 
 
 def main(args) -> int:
-    from ..config import Case, load_suite
+    from ..config import load_suite
     from ..config.vary import apply_sets
     suite = apply_sets(load_suite(args.suite), args.set)
-    mats = {m.name: m for m in suite.materials}
-    envs = {e.name: e for e in suite.envmaps}
-    if args.material not in mats:
-        raise InputError(f"{args.suite}: --material {shown(args.material)}: not in the suite (has: {', '.join(mats)})")
-    if args.envmap not in envs:
-        raise InputError(f"{args.suite}: --envmap {shown(args.envmap)}: not in the suite (has: {', '.join(envs)})")
+    case = case_of(suite, args)
     import dataclasses
 
     from ..analysis.ladder import marginal
     from ..cases.angle import AngleCases
     from ..records.vocabulary import LADDER_CAUSES
     one = dataclasses.replace(suite, ladder=True)
-    rec = AngleCases(one, gt_cache(args)).record(Case(mats[args.material], envs[args.envmap], args.theta, args.phi))
+    rec = AngleCases(one, gt_cache(args)).record(case)
     if args.json:
         from ..io.files import json_text
         print(json_text({k: rec[k] for k in ("material", "envmap", "theta_deg", "phi_deg", "ladder", "exact",

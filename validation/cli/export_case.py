@@ -7,9 +7,7 @@ seed, samples and how the GT reduces the image) and ``DIR/README.txt`` with the 
 """
 from __future__ import annotations
 
-from ..config.bounds import MAX_THETA_DEG, MAX_TURN_DEG
-from ..io.errors import InputError, shown
-from .common import bounded
+from .common import add_case_args, case_of
 
 README = """The GT of {name}, as decorval renders it (Mitsuba 3, variant {variant}).
 
@@ -27,24 +25,15 @@ standard deviation / {pixels} (case.json); the image sees a {footprint:g} m squa
 
 def add_parser(sub) -> None:
     s = sub.add_parser("export-case", help="write a case's GT scene as Mitsuba XML, with its env map")
-    s.add_argument("suite", help="suite TOML file")
-    s.add_argument("--material", required=True)
-    s.add_argument("--envmap", required=True)
-    s.add_argument("--theta", type=bounded(0.0, MAX_THETA_DEG), required=True, help="view zenith angle, degrees")
-    s.add_argument("--phi", type=bounded(-MAX_TURN_DEG, MAX_TURN_DEG), default=0.0, help="view azimuth, degrees")
+    add_case_args(s)
     s.add_argument("--out", required=True, help="output folder")
     s.set_defaults(func=main)
 
 
 def main(args) -> int:
-    from ..config import Case, load_suite
+    from ..config import load_suite
     suite = load_suite(args.suite)
-    mats = {m.name: m for m in suite.materials}
-    envs = {e.name: e for e in suite.envmaps}
-    if args.material not in mats:
-        raise InputError(f"{args.suite}: --material {shown(args.material)}: not in the suite (has: {', '.join(mats)})")
-    if args.envmap not in envs:
-        raise InputError(f"{args.suite}: --envmap {shown(args.envmap)}: not in the suite (has: {', '.join(envs)})")
+    case = case_of(suite, args)
     from ..io.files import output_folder, write_json
     out = output_folder(args.out, "export folder (--out)")
     from ..cases.angle import gt_request
@@ -52,7 +41,7 @@ def main(args) -> int:
     from ..gt import physical
     from ..gt.scene import PATCH_HALF_SIZE, case_seed
     from ..gt.variant import VARIANT
-    m, case = mats[args.material], Case(mats[args.material], envs[args.envmap], args.theta, args.phi)
+    m = case.material
     seed = case_seed(*suite.seed_key(*case.key))
     req = gt_request(suite, case, seed)
     written = [mitsuba_xml.write_case(req, out, "model")]
