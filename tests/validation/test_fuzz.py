@@ -229,7 +229,7 @@ def cli_property(sets, varies, target) -> None:
         kind, _ = _outcome("--vary combinations", check_combinations, RealtimeSettings(), vary)
     kind, t = _outcome("--target", parse_target, target)
     if kind == "ok":
-        assert math.isfinite(t[1]) and t[1] >= 0
+        assert t and all(math.isfinite(limit) and limit >= 0 for _, limit, _ in t)
 
 
 _SUITE = []

@@ -42,7 +42,23 @@ def mark_front(points: list) -> None:
         p["ties"] = ties(points, i)
 
 
-def tune(data: dict, metric: str, limit: float):
-    """The cheapest point (by measured ``frame_ms``) with ``metric <= limit``, or None."""
-    ok = [p for p in data["points"] if p[metric] <= limit]
+def metric_of(point: dict, metric: str, cases=None) -> float:
+    """A sweep point's ``metric``, over the case indices ``cases`` (None: the point's own, over all cases):
+    mean, 95th percentile or largest |relative error| from its ``rel_error``, the largest display difference
+    in 8-bit codes from its ``code_diff``."""
+    if cases is None:
+        return point[metric]
+    if metric == "display_code_diff":
+        return float(max(point["code_diff"][i] for i in cases))
+    from .summary import accuracy
+    return accuracy([point["rel_error"][i] for i in cases])[metric]
+
+
+def tune(data: dict, conditions, limit: float | None = None):
+    """The cheapest point (by measured ``frame_ms``) meeting every condition, or None.
+
+    ``conditions``: ``[(metric, limit, case indices or None), ...]``; or a metric name with ``limit``."""
+    if isinstance(conditions, str):
+        conditions = [(conditions, limit, None)]
+    ok = [p for p in data["points"] if all(metric_of(p, m, idx) <= lim for m, lim, idx in conditions)]
     return min(ok, key=lambda p: p["frame_ms"]) if ok else None

@@ -58,6 +58,14 @@ def gt_request(suite: Suite, case: Case, seed: int, spp: int | None = None, bsdf
                        tuple(env.lights), env.clamp_bad_pixels, env.ldr)
 
 
+def display_exposure_of(env, exposure_ev: float) -> float:
+    """Display exposure k of a map (:class:`realtime_model.envmap.Equirect`): its solid-angle-weighted
+    log-average luminance metered to the key, shifted by ``exposure_ev`` (``display.exposure_ev``)."""
+    rgb = _channels(env).reshape(-1, 3)
+    _, w = _envmap.texel_directions_and_weights(env.width, env.height)
+    return key_exposure(rgb, np.asarray(w, np.float64), exposure_ev)
+
+
 def ldr_frame_record(ldr) -> dict | None:
     """``envmaps[].ldr_frame`` of an 8-bit camera frame: the inverse tone mapping both GT and model are lit
     through (:func:`validation.io.exr.read_envmap`), or None for an HDR map."""
@@ -104,11 +112,8 @@ class AngleCases:
     def display_exposure(self, env) -> float:
         """Display exposure k of an env map: its log-average luminance metered to the key."""
         if env.name not in self._display_k:
-            pre = self.harness.precomputed(env)
-            rgb = _channels(pre.env).reshape(-1, 3)
-            _, w = _envmap.texel_directions_and_weights(pre.env.width, pre.env.height)
-            self._display_k[env.name] = key_exposure(rgb, np.asarray(w, np.float64),
-                                                     self.suite.settings.display.exposure_ev)
+            self._display_k[env.name] = display_exposure_of(self.harness.precomputed(env).env,
+                                                            self.suite.settings.display.exposure_ev)
         return self._display_k[env.name]
 
     def ensure_env(self, env):

@@ -75,6 +75,18 @@ def _keep(items, key: str, conds, name=lambda x: x) -> tuple:
     return kept
 
 
+def case_indices(cases: list, conds) -> list:
+    """The indices of the case tables (``material``, ``envmap``, ``theta_deg``, ``phi_deg``) that meet
+    ``conds`` (:func:`parse_only`; decor and view conditions meet no angle case); one line if none does."""
+    names = {"material": "material", "envmap": "envmap", "theta": "theta_deg", "phi": "phi_deg"}
+    out = [i for i, c in enumerate(cases)
+           if all(k in names and _meets(k, op, v, c[names[k]]) for k, op, v in conds)]
+    if not out:
+        text = ",".join(f"{k}{op}{v if isinstance(v, str) else f'{v:g}'}" for k, op, v in conds)
+        raise InputError(f"--target ... where {text}: matches none of the sweep's cases")
+    return out
+
+
 def filter_suite(suite, conds):
     """``suite`` cut to the cases and images that meet ``conds`` (:func:`parse_only`); the suite itself if none."""
     if not conds:

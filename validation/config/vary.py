@@ -8,7 +8,7 @@ import re
 from realtime_model.settings import parse_value
 
 from ..io.errors import InputError, shown
-from ..records.vocabulary import SWEEP_METRICS
+from ..records.vocabulary import CASE_METRICS, SWEEP_METRICS
 
 
 def parse_vary(items) -> list:
@@ -76,19 +76,32 @@ def check_sweep_knobs(suite, vary, where: str = "--vary") -> None:
                              f"{need[group]} stage ({'all are metals' if group == 'sh' else 'none has a specular lobe'})")
 
 
-def parse_target(text: str):
-    """``'p95_rel_error<=0.02'`` -> ``("p95_rel_error", 0.02)``."""
-    m = re.fullmatch(r"\s*([a-z0-9_]+)\s*<=\s*([0-9.eE+-]+)\s*", text)
-    if not m or m.group(1) not in SWEEP_METRICS:
-        raise InputError(f"--target {shown(text)}: expected METRIC<=VALUE with METRIC one of "
-                         f"{', '.join(SWEEP_METRICS)}")
-    try:
-        limit = float(m.group(2))
-    except ValueError:
-        limit = math.nan
-    if not math.isfinite(limit) or limit < 0:
-        raise InputError(f"--target {shown(text)}: VALUE must be a finite number >= 0")
-    return m.group(1), limit
+def parse_target(text: str) -> tuple:
+    """``'p95_rel_error<=0.05 and display_code_diff<=1 where material=*lacquer,theta<=60'`` ->
+    ``(("p95_rel_error", 0.05, scope), ("display_code_diff", 1.0, scope))``, ``scope`` the ``--only``
+    conditions after ``where`` (:func:`validation.config.only.parse_only`; empty: every case). Cost metrics
+    (``frame_ms``, ...) take no scope. One-line errors."""
+    from .only import parse_only
+    body, _, where = text.partition(" where ")
+    scope = parse_only([where]) if where.strip() else ()
+    out = []
+    for part in re.split(r"\s+and\s+", body.strip()):
+        m = re.fullmatch(r"\s*([a-z0-9_]+)\s*<=\s*([0-9.eE+-]+)\s*", part)
+        if not m or m.group(1) not in SWEEP_METRICS:
+            raise InputError(f"--target {shown(part)}: expected METRIC<=VALUE with METRIC one of "
+                             f"{', '.join(SWEEP_METRICS)} (several joined by 'and', then 'where' and --only "
+                             f"conditions, e.g. 'p95_rel_error<=0.05 and display_code_diff<=1 where theta<=60')")
+        try:
+            limit = float(m.group(2))
+        except ValueError:
+            limit = math.nan
+        if not math.isfinite(limit) or limit < 0:
+            raise InputError(f"--target {shown(part)}: VALUE must be a finite number >= 0")
+        if scope and m.group(1) not in CASE_METRICS:
+            raise InputError(f"--target {shown(text)}: {m.group(1)} is a cost of the whole suite; a 'where' scope "
+                             f"applies to {', '.join(CASE_METRICS)}")
+        out.append((m.group(1), limit, scope))
+    return tuple(out)
 
 
 def apply_sets(suite, sets):

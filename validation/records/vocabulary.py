@@ -26,5 +26,7 @@ STAGE_STEPS = {"sh": ("sh_diffuse",), "dual_paraboloid": ("dp_filtered",), "lut"
 STAGE_LABELS = {"sh": "SH irradiance", "dual_paraboloid": "dual paraboloid + filtered IS",
                 "lut": "split sum + BRDF LUT", "lights": "punctual lights", "ldr": "LDR capture + inverse TM"}
 #: Accuracy and cost of one sweep point (:mod:`validation.run.sweep`); ``--target`` names one of them.
-SWEEP_METRICS = ("mean_rel_error", "p95_rel_error", "max_rel_error", "frame_ms", "shade_ms_per_mpx",
-                 "precompute_ms")
+SWEEP_METRICS = ("mean_rel_error", "p95_rel_error", "max_rel_error", "display_code_diff", "frame_ms",
+                 "shade_ms_per_mpx", "precompute_ms")
+#: The sweep metrics computed over cases (a --target's scope selects them); the others are costs.
+CASE_METRICS = ("mean_rel_error", "p95_rel_error", "max_rel_error", "display_code_diff")

@@ -14,8 +14,8 @@ from ..records.vocabulary import LADDER_CAUSES
 
 CASE_COLUMNS = ("material", "envmap", "theta_deg", "phi_deg", "gt_luminance", "gt_stderr_luminance", "rt_luminance",
                 "rel_error", "z", "gt_rel_stderr", "display_code_diff", "gt_suspect")
-POINT_COLUMNS = ("mean_rel_error", "p95_rel_error", "max_rel_error", "precompute_ms", "shade_ms_per_mpx",
-                 "frame_ms", "lut_ms")
+POINT_COLUMNS = ("mean_rel_error", "p95_rel_error", "max_rel_error", "display_code_diff", "precompute_ms",
+                 "shade_ms_per_mpx", "frame_ms", "lut_ms")
 
 
 def _text(rows: list, header: list) -> str:

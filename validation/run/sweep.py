@@ -34,8 +34,8 @@ from realtime_model.tone_mapping import luminance
 
 from ..analysis.pareto import mark_front
 from ..analysis.summary import accuracy
-from ..cases.angle import gt_request
-from ..cases.angle import precompute_stages
+from ..analysis.scoring import display_record
+from ..cases.angle import display_exposure_of, gt_request, precompute_stages
 from ..cases.harness import RealtimeHarness, precompute_ms, shading_ms_per_mpx
 from ..cases.operators import store_beside
 from ..gt.scene import case_seed, render_cached
@@ -77,7 +77,8 @@ def _rel_errors(harness, cases, gts, through_ldr: bool = False) -> tuple:
     """Relative luminance error of every case under ``harness``'s settings, and the measured costs (ms):
     :data:`TIMING_REPEATS` timings of each map's precomputation and of the shading (lists of lists);
     ``through_ldr``: the model lit by the map's LDR capture (what ``ldr.*`` knobs change), not the map."""
-    rel = np.zeros(len(cases))
+    rel, codes = np.zeros(len(cases)), np.zeros(len(cases))
+    disp = harness.settings.display
     pre_ms, shade_ms, lut_ms = [], [], []
     by_env: dict = {}
     for i, case in enumerate(cases):
@@ -85,6 +86,7 @@ def _rel_errors(harness, cases, gts, through_ldr: bool = False) -> tuple:
     for idx in by_env.values():
         env = cases[idx[0]].envmap
         pre = harness.ldr_precomputed(env)[0] if through_ldr else harness.precomputed(env)
+        k = display_exposure_of(harness.precomputed(env).env, disp.exposure_ev)
         pre_ms.append([precompute_ms(pre) for _ in range(TIMING_REPEATS)])
         lut_ms.append(1000.0 * pre.seconds["lut"])
         if not shade_ms:  # the shading cost does not depend on the map: time it once per setting
@@ -98,7 +100,8 @@ def _rel_errors(harness, cases, gts, through_ldr: bool = False) -> tuple:
             rgb = np.stack([np.asarray(L[k], np.float64) for k in range(3)], -1)
             for i, v in zip(ids, rgb):
                 rel[i] = (float(luminance(v)) - gts[i]["luminance"]) / gts[i]["luminance"]
-    return rel, pre_ms, shade_ms, lut_ms
+                codes[i] = display_record(v, gts[i]["rgb"], None, k, disp.operator, disp.white)["code_diff"]
+    return rel, codes, pre_ms, shade_ms, lut_ms
 
 
 def run_sweep(suite, vary: list, out_dir, progress=sys.stderr, gts=None, gt_cache=None) -> dict:
@@ -120,13 +123,13 @@ def run_sweep(suite, vary: list, out_dir, progress=sys.stderr, gts=None, gt_cach
         except ValueError as exc:
             raise InputError(f"--vary {exc}") from None
         harness = RealtimeHarness(settings, store_beside(gt_cache), precompute_stages(suite))
-        rel, pre_ms, shade_ms, lut_ms = _rel_errors(harness, cases, gts, any(k.startswith("ldr.") for k in keys))
+        rel, codes, pre_ms, shade_ms, lut_ms = _rel_errors(harness, cases, gts, any(k.startswith("ldr.") for k in keys))
         pre_r = np.mean(np.array(pre_ms), axis=0)  # per repeat: the mean over the maps
         frames = pre_r + np.array(shade_ms)
         point = {"settings": overrides, **accuracy(rel.tolist()), "precompute_ms": float(np.median(pre_r)),
                  "shade_ms_per_mpx": float(np.median(shade_ms)), "frame_ms": float(np.median(frames)),
                  "frame_ms_range": [float(frames.min()), float(frames.max())], "lut_ms": float(max(lut_ms)),
-                 "rel_error": rel.tolist()}
+                 "display_code_diff": float(codes.max()), "rel_error": rel.tolist(), "code_diff": codes.tolist()}
         points.append(point)
         if progress is not None:
             print(f"[{ci + 1}/{len(combos)}] {overrides}: p95 |rel| {100 * point['p95_rel_error']:.2f}%, "

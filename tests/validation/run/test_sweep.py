@@ -26,7 +26,12 @@ def mini(tmp_path, suite_toml):
 def test_parse_vary_and_target():
     assert parse_vary(["specular.samples=4,8", "dp.border=true,false"]) == [
         ("specular.samples", [4, 8]), ("dp.border", [True, False])]
-    assert parse_target("p95_rel_error<=0.02") == ("p95_rel_error", 0.02)
+    assert parse_target("p95_rel_error<=0.02") == (("p95_rel_error", 0.02, ()),)
+    assert parse_target("p95_rel_error<=0.05 and display_code_diff<=1 where material=*lacquer,theta<=60") == (
+        ("p95_rel_error", 0.05, (("material", "=", "*lacquer"), ("theta", "<=", 60.0))),
+        ("display_code_diff", 1.0, (("material", "=", "*lacquer"), ("theta", "<=", 60.0))))
+    with pytest.raises(InputError, match="frame_ms is a cost of the whole suite"):
+        parse_target("frame_ms<=10 where theta<=60")
     for bad in (["specular.samples"], ["specular.samples=a,b"], ["nope.x=1"], ["lut.size=8", "lut.size=16"]):
         with pytest.raises(InputError):
             parse_vary(bad)
@@ -121,3 +126,23 @@ def test_sweep_json_marks_the_front_and_each_points_timing_spread(mini, tmp_path
         lo, hi = p["frame_ms_range"]
         assert lo <= p["frame_ms"] <= hi and isinstance(p["pareto"], bool) and isinstance(p["ties"], list)
     assert any(p["pareto"] for p in pts)
+
+
+def test_tune_with_several_conditions_scoped_to_cases(mini, tmp_path, capsys):
+    """--target took one pooled metric with <= only: now several, joined by 'and', over the cases a 'where'
+    scope names, with a display-referred one (8-bit code difference)."""
+    out = tmp_path / "t"
+    rc = main(["tune", str(mini), "--vary", "specular.samples=4,64", "--out", str(out), "--quiet",
+               "--target", "max_rel_error<=10 and display_code_diff<=255 where material=oak,theta<=30"])
+    assert rc == 0
+    chosen = json.loads(capsys.readouterr().out)
+    sweep = json.loads((out / "sweep.json").read_text())
+    idx = [i for i, c in enumerate(sweep["cases"]) if c["material"] == "oak" and c["theta_deg"] <= 30]
+    assert [t["cases"] for t in chosen["target"]] == [len(idx), len(idx)] == [2, 2]
+    p = next(p for p in sweep["points"] if p["settings"] == chosen["settings"])
+    assert chosen["target"][0]["value"] == pytest.approx(max(abs(p["rel_error"][i]) for i in idx))
+    assert chosen["target"][1]["value"] == pytest.approx(max(p["code_diff"][i] for i in idx))
+    assert p["display_code_diff"] == max(p["code_diff"]) and 0 <= p["display_code_diff"] <= 255
+    assert main(["tune", str(mini), "--vary", "specular.samples=4", "--out", str(tmp_path / "u"), "--quiet",
+                 "--target", "p95_rel_error<=1 where material=gold"]) == 2
+    assert "matches none of the sweep's cases" in capsys.readouterr().err
