@@ -31,7 +31,7 @@ from ..config import Case, Suite
 from ..gt import physical as _phys
 from ..gt.scene import PATCH_HALF_SIZE, AngleRender, case_seed, decor_bsdf_dict, render_cached
 from ..records.angle import CaseRecord, EnvmapRecord, GTRecord, MaterialParams
-from ..reference.fresnel import grazing_fresnel_table
+from ..reference.fresnel import grazing_fresnel_table, model_error_causes
 from ..reference.lights import footprint_light_stats
 from ..reference.monte_carlo import EnvSampler
 from ..reference.quadrature import exact_irradiance_up
@@ -227,6 +227,8 @@ class AngleCases:
         if spec.has_conductor:
             eta, k = _phys.conductor_ior(spec)
             rec["conductor_rgb"] = {"eta": [float(x) for x in eta], "k": [float(x) for x in k]}
+        rec["causes"] = model_error_causes(math.cos(math.radians(case.theta_deg)), rt.diffuse, rt.specular,
+                                           m.base_color, m.metallic, y, spec.ior, eta, k)
         rec["fresnel_grazing"] = grazing_fresnel_table([math.cos(math.radians(t)) for t in GRAZING_THETAS],
                                                        m.base_color, m.metallic, spec.ior, eta, k)
         return rec

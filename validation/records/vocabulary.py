@@ -28,5 +28,8 @@ STAGE_LABELS = {"sh": "SH irradiance", "dual_paraboloid": "dual paraboloid + fil
 #: Accuracy and cost of one sweep point (:mod:`validation.run.sweep`); ``--target`` names one of them.
 SWEEP_METRICS = ("mean_rel_error", "p95_rel_error", "max_rel_error", "display_code_diff", "frame_ms",
                  "shade_ms_per_mpx", "precompute_ms")
+#: The departures of the material model from physics that the model defines (``physical.causes``), in words.
+MODEL_ERROR_CAUSES = {"diffuse_without_fresnel": "no (1 − F) on the diffuse lobe",
+                      "schlick_fresnel": "Schlick's Fresnel instead of the exact one"}
 #: The sweep metrics computed over cases (a --target's scope selects them); the others are costs.
 CASE_METRICS = ("mean_rel_error", "p95_rel_error", "max_rel_error", "display_code_diff")

@@ -75,6 +75,30 @@ def ior_to_F0(ior: float) -> float:
     return ((ior - 1) / (ior + 1)) ** 2
 
 
+def model_error_causes(NoV: float, diffuse_rgb, specular_rgb, base_color, metallic: float, y_physical: float,
+                       ior: float = 1.5, eta=None, k=None) -> dict:
+    """What each departure of the material model from physics adds to the model error at a view of cosine
+    ``NoV``, relative to the physical GT's luminance ``y_physical`` (each part signed, model minus physics):
+
+    - ``diffuse_without_fresnel``: the model's diffuse lobe ``diffuse_rgb`` has no (1 - F) factor; a coated
+      surface passes only 1 - F_dielectric(NoV) of it to the viewer: Y(diffuse) F(NoV) / Y_physical;
+    - ``schlick_fresnel``: the specular lobe ``specular_rgb`` weighs Schlick's F(F0) where physics has the exact
+      Fresnel (the dielectric of ``ior``, or the conductor ``eta``, ``k`` of a pure metal), taken at the mirror
+      direction (v.h = NoV): Y(specular (1 - F_exact / F_Schlick)) / Y_physical.
+
+    Their sum is the part of the model error the model itself accounts for; the rest (the coating's
+    internal reflections, the plastic's diffuse model) it does not define."""
+    if not y_physical or not math.isfinite(y_physical):
+        return {"diffuse_without_fresnel": None, "schlick_fresnel": None}
+    F0 = base_color_to_F0(np.asarray(base_color, float), metallic)
+    sch = fresnel_schlick(NoV, F0).ravel()
+    exact = (fresnel_conductor(NoV, eta, k).ravel() if metallic >= 1.0 and eta is not None
+             else np.full(3, float(fresnel_dielectric(NoV, ior))))
+    diffuse = float(luminance(np.asarray(diffuse_rgb, float))) * float(fresnel_dielectric(NoV, ior))
+    spec = float(luminance(np.asarray(specular_rgb, float) * (1.0 - exact / np.maximum(sch, 1e-12))))
+    return {"diffuse_without_fresnel": diffuse / y_physical, "schlick_fresnel": spec / y_physical}
+
+
 def grazing_fresnel_table(cos_values, base_color, metallic: float, ior: float = 1.5, eta=None, k=None) -> list:
     """Schlick (the model's F0) against exact Fresnel at the given cosines: rows of Rec.709 luminance.
 

@@ -6,6 +6,7 @@ from collections import defaultdict
 
 import numpy as np
 
+from ..records.vocabulary import MODEL_ERROR_CAUSES
 from .page import cell_color, esc, signed_pct, theta_headers
 
 #: The Fresnel table's last column averages the model error of the cases from this view zenith on.
@@ -19,7 +20,9 @@ INTRO = ("<p>The same case rendered with Mitsuba's physically based BSDFs (exact
          "for 0 &lt; metallic &lt; 1 (<code>validation/gt/physical.py</code>). <b>Model error</b> = the real-time "
          "material model under exact lighting (its GT) against physics; <b>approximation error</b> = the real-time "
          "pipeline against the model's GT (the tables above); <b>total</b> = real-time against physics. "
-         "Cell: mean over env maps and φ; below, the largest |z| of the model error.</p>")
+         "Cell: mean over env maps and φ; below, the largest |z| of the model error and its dominant cause where "
+         "the model defines one, computed from the model's own terms (<code>physical.causes</code>: the diffuse "
+         "lobe without (1 − F), Schlick's Fresnel against the exact one at the mirror direction).</p>")
 
 
 def _nan(v) -> float:
@@ -35,7 +38,22 @@ def _errors(cs) -> dict:
         d["approx"].append(_nan(c["error"]["rel"]["luminance"]))
         d["total"].append(_nan(p["total_error"]["rel"]))
         d["z"].append(abs(_nan(p["model_error"]["z"])))
+        for cause in MODEL_ERROR_CAUSES:
+            d[cause].append(_nan((p.get("causes") or {}).get(cause)))
     return acc
+
+
+def dominant_cause(d) -> str:
+    """The model error's largest part that the model defines (``physical.causes``), in words: "mostly" when it
+    explains at least half of the error, with the same sign; "" when the results hold no causes."""
+    err = float(np.nanmean(d["model"])) if np.any(np.isfinite(d["model"])) else float("nan")
+    parts = {c: float(np.nanmean(d[c])) for c in MODEL_ERROR_CAUSES if np.any(np.isfinite(d.get(c, [])))}
+    if not parts or not np.isfinite(err):
+        return ""
+    cause, v = max(parts.items(), key=lambda kv: abs(kv[1]))
+    if abs(v) >= 0.5 * abs(err) and v * err > 0:
+        return f"mostly {MODEL_ERROR_CAUSES[cause]} ({signed_pct(v, digits=1)})"
+    return f"no single defined cause (largest: {MODEL_ERROR_CAUSES[cause]}, {signed_pct(v, digits=1)})"
 
 
 def _error_cell(d, key) -> str:
@@ -44,6 +62,9 @@ def _error_cell(d, key) -> str:
     v = float(np.nanmean(d[key])) if np.any(np.isfinite(d[key])) else float("nan")
     extra = (f"<br><span class='small'>max|z| {np.nanmax(d['z']):.1f}</span>"
              if key == "model" and np.any(np.isfinite(d["z"])) else "")
+    cause = dominant_cause(d) if key == "model" else ""
+    if cause:
+        extra += f"<br><span class='small'>{esc(cause)}</span>"
     return f"<td style='background:{cell_color(v)}'>{signed_pct(v, digits=1)}{extra}</td>"
 
 

@@ -36,3 +36,18 @@ def test_schlick_endpoints():
     np.testing.assert_allclose(F.fresnel_schlick(1.0, [0.04, 0.5, 0.9]), [0.04, 0.5, 0.9])
     np.testing.assert_allclose(F.fresnel_schlick(0.0, [0.04, 0.5, 0.9]), 1.0)
 
+
+
+def test_the_causes_of_the_model_error_are_computed_from_the_model():
+    """A white lacquer at 89 degrees: the diffuse lobe without (1 - F) is most of the model's excess (the seed's
+    +840 %); at normal view it is F(0) = 4 % of the diffuse; Schlick's part vanishes at normal view."""
+    from validation.reference.fresnel import fresnel_dielectric, model_error_causes
+    white = (0.9, 0.9, 0.9)
+    c = model_error_causes(math.cos(math.radians(89.0)), [0.3] * 3, [0.1] * 3, white, 0.0, 0.05)
+    assert c["diffuse_without_fresnel"] == pytest.approx(0.3 * float(fresnel_dielectric(math.cos(math.radians(89)), 1.5)) / 0.05)
+    assert c["diffuse_without_fresnel"] > 5 * abs(c["schlick_fresnel"])
+    n = model_error_causes(1.0, [0.3] * 3, [0.1] * 3, white, 0.0, 0.4)
+    assert n["diffuse_without_fresnel"] == pytest.approx(0.3 * 0.04 / 0.4, rel=1e-6)
+    assert abs(n["schlick_fresnel"]) < 1e-12  # Schlick is exact at normal incidence
+    assert model_error_causes(0.5, [1] * 3, [1] * 3, white, 0.0, 0.0) == {"diffuse_without_fresnel": None,
+                                                                         "schlick_fresnel": None}
