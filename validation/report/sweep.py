@@ -19,6 +19,18 @@ def _sort_key(v):
     return (0, v, "") if isinstance(v, (int, float)) else (1, 0, str(v))
 
 
+def point_labels(data, front) -> list:
+    """``(index, text)`` of the points the plot labels: the front's only (in cost order), with the settings
+    beyond the first varied key (the colour); the table below the plot names every point. Labelling every
+    point made the labels of a dense sweep overlap."""
+    keys = [k for k, _ in data["vary"]][1:]
+    if not keys:
+        return []
+    pts = data["points"]
+    return [(i, ", ".join(f"{k.split('.')[-1]}={pts[i]['settings'][k]}" for k in keys))
+            for i in sorted(front, key=lambda i: pts[i]["frame_ms"])]
+
+
 def _plot(data, front, chosen) -> str:
     """p95 error against frame cost of every point, coloured by the first varied key (base64 PNG)."""
     pts, keys = data["points"], [k for k, _ in data["vary"]]
@@ -32,11 +44,9 @@ def _plot(data, front, chosen) -> str:
                 color=colors[j % len(colors)], label=f"{first} = {v}" if first else "settings")
     fr = [pts[i] for i in sorted(front, key=lambda i: pts[i]["frame_ms"])]
     ax.plot([p["frame_ms"] for p in fr], [100 * p["p95_rel_error"] for p in fr], "k--", lw=1, label="Pareto front")
-    for p in pts:
-        lab = ", ".join(f"{k.split('.')[-1]}={p['settings'][k]}" for k in keys[1:])
-        if lab:
-            ax.annotate(lab, (p["frame_ms"], 100 * p["p95_rel_error"]), fontsize=6, xytext=(3, 3),
-                        textcoords="offset points")
+    for n, (i, lab) in enumerate(point_labels(data, front)):  # alternately above and below: no overlaps
+        ax.annotate(lab, (pts[i]["frame_ms"], 100 * pts[i]["p95_rel_error"]), fontsize=7,
+                    xytext=(4, 5 if n % 2 == 0 else -11), textcoords="offset points")
     if chosen is not None:
         ax.plot([chosen["frame_ms"]], [100 * chosen["p95_rel_error"]], "*", ms=16, color="gold", mec="k",
                 label="tuned choice")

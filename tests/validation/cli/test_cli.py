@@ -261,3 +261,13 @@ def test_an_interrupt_raised_past_the_handler_still_exits_130_and_ignores_what_i
     p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert p.returncode == 130, p.stderr
     assert p.stderr.strip().splitlines()[-1] == "decorval: interrupted; finished cases are in results.json"
+
+
+def test_a_closed_pipe_ends_quietly():
+    """`decorval sh ... | head` ended in a BrokenPipeError traceback: a reader that goes away gets exit 141 and
+    no word on stderr, as Unix tools do."""
+    p = subprocess.Popen([sys.executable, "-m", "validation.cli", "sh", str(ROOT / "scenes/envmaps/studio.exr")],
+                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()  # the reader is gone before the first line
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 141 and "Traceback" not in err and err == "", err

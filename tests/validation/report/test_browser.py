@@ -32,7 +32,7 @@ def page(tmp_path_factory):
 
 @pytest.mark.skipif(BROWSER is None, reason="no Chromium: bootstrap.sh installs Debian's chromium only as root "
                                             "with apt-get")
-@pytest.mark.parametrize("width", [1280, 1920])
+@pytest.mark.parametrize("width", [1280, 1400, 1920])  # 1400: where the third chart was cut off
 def test_the_quick_report_fits_the_window(page, tmp_path, width):
     probe = tmp_path / "probe.html"
     probe.write_text(page.read_text().replace("</body>", PROBE + "</body>"))

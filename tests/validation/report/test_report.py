@@ -174,3 +174,14 @@ def test_settings_are_a_table_of_suite_keys_not_python_dicts(tmp_path):
     assert "<code>specular.samples</code></td><td class='l'>32</td>" in html
     assert "<code>ldr.capture</code></td><td class='l'>true</td>" in html
     assert "{'" not in html and "True<" not in html
+
+
+def test_the_pareto_plot_labels_only_the_front():
+    """Labels of every point of a dense sweep overlapped: the plot labels the front's points only."""
+    from validation.report.sweep import point_labels
+    data = {"vary": [["specular.samples", [8, 32]], ["dp.resolution", [128, 256]]],
+            "points": [{"settings": {"specular.samples": s, "dp.resolution": r}, "frame_ms": f, "p95_rel_error": e}
+                       for s, r, f, e in ((8, 128, 1.0, 0.3), (8, 256, 2.0, 0.2), (32, 128, 3.0, 0.25),
+                                          (32, 256, 4.0, 0.1))]}
+    assert point_labels(data, [3, 0, 1]) == [(0, "resolution=128"), (1, "resolution=256"), (3, "resolution=256")]
+    assert point_labels({"vary": [["specular.samples", [8]]], "points": data["points"]}, [0]) == []
