@@ -128,7 +128,7 @@ class AngleCases:
                 env.name, str(env.file), env.rotation_deg, pre.env.width, pre.env.height, pre.seconds,
                 self.display_exposure(env), base64.b64encode(envmap_thumbnail_png(_channels(pre.env))).decode(),
                 ldr, tuple(light_json(light) for light in env.lights), pre.stages,
-                engine_record(env.engine, self.suite.engine_lut),
+                engine_record(env.engine, self.suite.engine_lut, pre.dp),
                 dict(zip(("count", "most_negative", "threshold"), env.noise_clamped)) if env.noise_clamped
                 else None, ldr_frame_record(env.ldr)).to_json())
         return pre

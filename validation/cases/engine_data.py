@@ -53,15 +53,19 @@ def engine_digest(engine) -> str:
     return hashlib.sha256(" ".join(parts).encode()).hexdigest()
 
 
-def engine_record(engine, lut) -> dict | None:
-    """``envmaps[].engine`` of ``results.json``: the files scored instead of decorval's own, or None."""
+def engine_record(engine, lut, dp=None) -> dict | None:
+    """``envmaps[].engine`` of ``results.json``: the files scored instead of decorval's own, or None; ``dp``: the
+    dual paraboloid the harness built from the engine's levels (its size, without reading them again)."""
     out = {}
     if engine is not None and engine.sh is not None:
         out["sh"] = {"file": engine.sh.file, "format": engine.sh.format, "sha256": file_digest(engine.sh.file)}
     if engine is not None and engine.dp_levels is not None:
-        levels = _images.read_dp_levels(engine.dp_levels)
-        out["dual_paraboloid"] = {"folder": engine.dp_levels, "resolution": int(levels[0].shape[1]),
-                                  "levels": len(levels)}
+        if dp is None:
+            levels = _images.read_dp_levels(engine.dp_levels)
+            resolution, n = int(levels[0].shape[1]), len(levels)
+        else:
+            resolution, n = int(dp.resolution), int(dp.levels)
+        out["dual_paraboloid"] = {"folder": engine.dp_levels, "resolution": resolution, "levels": n}
     if lut is not None:
         out["lut"] = {"file": lut.file, "axes": lut.axes, "sha256": file_digest(lut.file)}
     return out or None

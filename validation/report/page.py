@@ -17,6 +17,8 @@ import matplotlib
 matplotlib.use("Agg")  # pages are written without a display
 import matplotlib.pyplot as plt  # noqa: E402
 
+from ..analysis.error_scale import error_rgb, position  # noqa: E402
+
 CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em auto;max-width:1200px;color:#222}
 h1{font-size:1.6em} h2{font-size:1.25em;margin-top:2em;border-bottom:1px solid #ddd}
@@ -82,7 +84,6 @@ NOISE_GREY = "rgb(224,224,224)"
 
 def scale_position(rel: float) -> float:
     """Where |rel| lies on the cells' log scale (:func:`validation.analysis.error_scale.position`)."""
-    from ..analysis.error_scale import position
     return float(position(rel if rel is not None else float("nan")))
 
 
@@ -90,7 +91,6 @@ def cell_color(rel: float, noise: float | None = None) -> str:
     """Background of a cell of relative error ``rel`` on the error scale (:mod:`validation.analysis.error_scale`):
     white to orange (above the GT) or purple (below); grey when ``noise`` (the GT's relative standard error)
     is given and |rel| <= 2 noise."""
-    from ..analysis.error_scale import error_rgb
     v = float("nan") if rel is None else float(rel)
     within = noise is not None and math.isfinite(noise) and math.isfinite(v) and abs(v) <= 2.0 * noise
     r, g, b = (int(round(c)) for c in error_rgb(v, within))
