@@ -9,6 +9,8 @@ One module per technique of the pipeline:
 - :mod:`.dp_resampling` -- its level 0 as a precomputed sparse resampling operator;
 - :mod:`.importance_sampling` -- Hammersley, GGX sampling, filtered samples;
 - :mod:`.split_sum` -- prefiltered radiance and the 2D BRDF LUT;
+- :mod:`.prefiltered` -- the first sum prefiltered once per frame into a roughness chain;
+- :mod:`.cubemap` -- cube maps in GL's layout (the prefiltered chain's other storage);
 - :mod:`.lights` -- analytic point and spot lights;
 - :mod:`.pipeline` -- settings and the composition of the stages.
 

@@ -65,6 +65,9 @@ class DualParaboloid:
         ``UInt32`` offset of each level within one hemisphere.
     hemi_size
         Texels per hemisphere (all levels).
+    sides
+        Side of each level where it is not ``resolution >> k`` (a prefiltered chain's,
+        :mod:`realtime_model.prefiltered`), else None.
     """
 
     rgba: object
@@ -72,6 +75,12 @@ class DualParaboloid:
     levels: int
     offsets: object
     hemi_size: int
+    sides: tuple | None = None
+
+    @property
+    def level_sides(self) -> tuple:
+        """The side of every level."""
+        return self.sides if self.sides is not None else tuple(self.resolution >> k for k in range(self.levels))
 
     @property
     def channels(self) -> tuple:
@@ -85,8 +94,7 @@ class DualParaboloid:
         flat = np.asarray(self.rgba).reshape(-1, 4)[:, :3]
         off = np.asarray(self.offsets)
         out = []
-        for k in range(self.levels):
-            r = self.resolution >> k
+        for k, r in enumerate(self.level_sides):
             out.append(np.stack([flat[h * self.hemi_size + off[k]: h * self.hemi_size + off[k] + r * r].reshape(r, r, 3)
                                  for h in (0, 1)]))
         return tuple(out)
@@ -323,7 +331,7 @@ def texel_solid_angle(dp: DualParaboloid, d):
 
 def _bilinear(dp: DualParaboloid, s, t, upper, level):
     level = UInt32(level)
-    res_i = UInt32(dp.resolution) >> level
+    res_i = UInt32(dp.resolution) >> level if dp.sides is None else dr.gather(UInt32, _sides_array(dp.sides), level)
     res = Float(res_i)
     x = (s + 1.0) * 0.5 * res - 0.5
     y = (t + 1.0) * 0.5 * res - 0.5
@@ -339,6 +347,15 @@ def _bilinear(dp: DualParaboloid, s, t, upper, level):
     i00, i01 = base + y0 * res_i + x0, base + y0 * res_i + x1
     i10, i11 = base + y1 * res_i + x0, base + y1 * res_i + x1
     return _envmap.bilinear_gather(dp.rgba, i00, i01, i10, i11, fx, fy)
+
+
+def _sides_array(sides: tuple):
+    key = ("sides", sides)
+    if key not in _MIP_TABLES:
+        if len(_MIP_TABLES) > 64:
+            _MIP_TABLES.clear()
+        _MIP_TABLES[key] = from_numpy(np.array(sides, np.uint32), UInt32)
+    return _MIP_TABLES[key]
 
 
 def lookup(dp: DualParaboloid, d, lod=0.0) -> Array3f:

@@ -10,10 +10,11 @@ Outgoing radiance towards the viewer ``wo`` at a point of the decor plane
         + \sum_{\text{lights}} L_{o,\text{light}}
 
 with :math:`E(n)` from the 4x4 matrix form of the order-3 SH projection
-(:mod:`.sh_irradiance`), :math:`\tilde L` the filtered-importance-sampled
-radiance from the dual-paraboloid mip chain around
-:math:`R = 2(n\cdot v)n - v` (:mod:`.split_sum`), and (A, B) from the 2D BRDF
-LUT. ``r`` is the perceptual roughness.
+(:mod:`.sh_irradiance`), :math:`\tilde L` the first sum around
+:math:`R = 2(n\cdot v)n - v` -- by filtered importance sampling of the
+dual-paraboloid mip chain per pixel (``specular.method = "fis_dp"``, :mod:`.split_sum`)
+or looked up in the chain prefiltered once per frame (``"prefiltered"``,
+:mod:`.prefiltered`) -- and (A, B) from the 2D BRDF LUT. ``r`` is the perceptual roughness.
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ from . import dual_paraboloid as _dp
 from . import envmap as _envmap
 from . import importance_sampling as _is
 from . import lights as _lights
+from . import prefiltered as _pf
 from . import sh_irradiance as _sh
 from . import split_sum as _ss
 from ._dr import Array3f, Float, dr, opaque
@@ -79,7 +81,9 @@ class Precomputed:
     """Everything the shader precomputes per environment map (and the LUT, once).
 
     ``stages``: the stages of :data:`PRECOMPUTED_STAGES` that were computed; the fields of the others
-    are None (``sh_coeffs``, ``irradiance_sh`` and ``irradiance_matrices`` for ``sh``; ``dp``; ``lut``)."""
+    are None (``sh_coeffs``, ``irradiance_sh`` and ``irradiance_matrices`` for ``sh``; ``dp``; ``lut``).
+    ``prefiltered``: with ``specular.method = "prefiltered"``, the chain prefiltered from ``dp``
+    (:class:`realtime_model.prefiltered.PrefilteredChain`, part of the ``dual_paraboloid`` stage), else None."""
 
     env: _envmap.Equirect
     sh_coeffs: np.ndarray | None  # (order^2, 3) L_lm
@@ -90,6 +94,7 @@ class Precomputed:
     settings: RealtimeSettings
     seconds: dict = field(default_factory=dict)
     stages: tuple = PRECOMPUTED_STAGES
+    prefiltered: object = None
 
     def require(self, stage: str) -> None:
         """Raise ValueError unless ``stage`` was precomputed."""
@@ -115,13 +120,14 @@ def precompute(env: _envmap.Equirect, settings: RealtimeSettings = RealtimeSetti
     (:mod:`realtime_model.dp_resampling`; :func:`realtime_model.dual_paraboloid.build` is its
     lookup-by-lookup reference). The operator is made once per map size and settings (kept in memory,
     and by ``operators``, a store with ``load(key)`` and ``save(op)``, if given); ``seconds`` has
-    ``dp_operator_build``, 0 when it was not built here."""
+    ``dp_operator_build``, 0 when it was not built here, and ``prefilter``, the prefiltered chain's
+    time (0 unless ``specular.method = "prefiltered"``)."""
     unknown = set(stages) - set(PRECOMPUTED_STAGES)
     if unknown:
         raise ValueError(f"stages {sorted(unknown)}: allowed are {', '.join(PRECOMPUTED_STAGES)}")
     sh, dpset = settings.sh, settings.dp
-    seconds = dict.fromkeys(("sh", "dual_paraboloid", "dp_operator_build", "lut"), 0.0)
-    L_lm = E_lm = M = dp = None
+    seconds = dict.fromkeys(("sh", "dual_paraboloid", "dp_operator_build", "prefilter", "lut"), 0.0)
+    L_lm = E_lm = M = dp = chain = None
     t0 = time.perf_counter()
     if "sh" in stages:
         L_lm = _sh.sh_project(_envmap.downsample_box(env, sh.downsample), sh.order)
@@ -137,8 +143,14 @@ def precompute(env: _envmap.Equirect, settings: RealtimeSettings = RealtimeSetti
                                       env.rotation_deg, operators)
         t_op = time.perf_counter()
         dp = dual_paraboloid(env, op, dpset)
+        dr.sync_thread()  # drjit's CPU kernels run asynchronously: the time is the work's, not its launch's
         seconds["dual_paraboloid"] = time.perf_counter() - t_op
         seconds["dp_operator_build"] = t_op - t1 if built else 0.0
+        if settings.specular.method == "prefiltered":
+            t3 = time.perf_counter()
+            chain = prefilter(dp, settings)
+            dr.sync_thread()
+            seconds["prefilter"] = time.perf_counter() - t3
     if "lut" in stages:
         t2 = time.perf_counter()
         if lut is None:
@@ -147,7 +159,26 @@ def precompute(env: _envmap.Equirect, settings: RealtimeSettings = RealtimeSetti
     else:
         lut = None
     return Precomputed(env, L_lm, E_lm, M, dp, lut, settings, seconds,
-                       tuple(k for k in PRECOMPUTED_STAGES if k in stages))
+                       tuple(k for k in PRECOMPUTED_STAGES if k in stages), chain)
+
+
+def prefilter(dp: _dp.DualParaboloid, settings: RealtimeSettings) -> _pf.PrefilteredChain:
+    """The chain of ``specular.method = "prefiltered"`` from the dual paraboloid ``dp``, with the ``specular``
+    knobs (:func:`realtime_model.prefiltered.prefilter`)."""
+    sp = settings.specular
+    return _pf.prefilter(dp, sp.storage, sp.prefilter_levels, sp.lod_mapping, sp.prefilter_samples, sp.lod_bias,
+                         sp.sequence, sp.prefilter_min_size, settings.dp.border, sp.lod_formula)
+
+
+def first_sum(pre: Precomputed, R, roughness) -> Array3f:
+    """The split sum's first sum :math:`\tilde L(R, r)` as the settings' ``specular.method`` computes it per pixel:
+    filtered importance sampling of the dual paraboloid, or one lookup of the prefiltered chain."""
+    sp = pre.settings.specular
+    if sp.method == "prefiltered":
+        if pre.prefiltered is None:
+            raise ValueError("specular.method = 'prefiltered', but this precomputation has no prefiltered chain")
+        return _pf.lookup(pre.prefiltered, R, roughness)
+    return _ss.prefiltered_radiance(pre.dp, R, roughness, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula)
 
 
 def dual_paraboloid(env: _envmap.Equirect, op, dp_settings) -> _dp.DualParaboloid:
@@ -205,8 +236,7 @@ def shade_terms(pre: Precomputed, n, wo, base_color, roughness, metallic, lights
         pre.require("lut")
         NoV = dr.maximum(dr.dot(n, wo), 1e-4)
         R = _is.reflect(wo, n)
-        sp = s.specular
-        pre_L = _ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula)
+        pre_L = first_sum(pre, R, r)
         A, B = _ss.lut_lookup(pre.lut, NoV, r, s.lut.filter)
         L_s = pre_L * (base_color_to_F0(c, m) * A + B)
     L_l = dr.zeros(Array3f, width)

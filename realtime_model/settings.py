@@ -21,6 +21,17 @@ key                        default    meaning
 ``specular.sequence``      hammersley ``hammersley`` or ``hammersley_rotated`` (per-point rotation)
 ``specular.lod_bias``      1.0        added to the lod (Colbert & Krivanek 2007: +1)
 ``specular.lod_formula``   colbert_krivanek  ``colbert_krivanek`` (eq. 13) or ``none`` (lod 0)
+``specular.method``        fis_dp     ``fis_dp``: filtered importance sampling of the dual paraboloid per pixel
+                                      (the seed's); ``prefiltered``: the first sum prefiltered once per frame
+                                      into a roughness chain, one lookup per pixel (:mod:`.prefiltered`)
+``specular.storage``       dp         where ``prefiltered`` keeps its chain: ``dp`` (dual paraboloid) or ``cube``
+``specular.lod_mapping``   quadratic  roughness to level: ``linear`` (glTF), ``sqrt`` (Filament < 1.9) or
+                                      ``quadratic`` (Filament, r (2 - r))
+``specular.prefilter_samples`` 64     filtered importance samples per texel of the prefilter
+``specular.prefilter_levels``  5      roughness levels of the chain (Filament's 5), 1-32
+``specular.prefilter_min_size`` 16    level k has side max(dp.resolution >> k, this), at most dp.resolution (a
+                                      cube's faces half that): 16 is the engines' smallest mip; dp.resolution
+                                      keeps every level at full size
 ``lut.size``               64         side of the 2D BRDF LUT
 ``lut.samples``            1024       Hammersley samples per LUT texel (Karis 2013)
 ``lut.precision``          float32    storage: ``float32``, ``float16`` or ``unorm8``
@@ -58,6 +69,9 @@ SH_WINDOWS = ("none", "hanning", "lanczos")
 MIP_FILTERS = ("solid_angle", "box")
 SEQUENCES = ("hammersley", "hammersley_rotated")
 LOD_FORMULAS = ("colbert_krivanek", "none")
+SPECULAR_METHODS = ("fis_dp", "prefiltered")
+STORAGES = ("dp", "cube")
+LOD_MAPPINGS = ("linear", "sqrt", "quadratic")
 LUT_PRECISIONS = ("float32", "float16", "unorm8")
 LUT_G_TERMS = ("separable", "schlick_ggx", "height_correlated", "masking_only")
 LUT_FILTERS = ("bilinear", "nearest")
@@ -122,12 +136,24 @@ class SpecularSettings:
     sequence: str = "hammersley"
     lod_bias: float = 1.0
     lod_formula: str = "colbert_krivanek"
+    method: str = "fis_dp"
+    storage: str = "dp"
+    lod_mapping: str = "quadratic"
+    prefilter_samples: int = 64
+    prefilter_levels: int = 5
+    prefilter_min_size: int = 16
 
     def __post_init__(self):
         _int_range("specular.samples", self.samples, 1, 65536)
         _choice("specular.sequence", self.sequence, SEQUENCES)
         object.__setattr__(self, "lod_bias", _number("specular.lod_bias", self.lod_bias, *LOD_BIAS_RANGE))
         _choice("specular.lod_formula", self.lod_formula, LOD_FORMULAS)
+        _choice("specular.method", self.method, SPECULAR_METHODS)
+        _choice("specular.storage", self.storage, STORAGES)
+        _choice("specular.lod_mapping", self.lod_mapping, LOD_MAPPINGS)
+        _int_range("specular.prefilter_samples", self.prefilter_samples, 1, 65536)
+        _int_range("specular.prefilter_levels", self.prefilter_levels, 1, MAX_PREFILTER_LEVELS)
+        _int_range("specular.prefilter_min_size", self.prefilter_min_size, 1, 8192)
 
 
 @dataclass(frozen=True)
@@ -157,6 +183,9 @@ def _number(name, value, lo, hi, lo_open=False):
         raise ValueError(f"{name} = {value!r}: a number in {'(' if lo_open else '['}{lo:g}, {hi:g}]")
     return float(value)
 
+
+#: The most roughness levels of a prefiltered chain.
+MAX_PREFILTER_LEVELS = 32
 
 #: Bounds of the float knobs: beyond them no display or capture is meant, and 2^EV or Y^n leave float32.
 EV_RANGE = (-40.0, 40.0)

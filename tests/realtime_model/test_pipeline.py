@@ -1,4 +1,5 @@
 """The shader at general shading points (textured decor, normal maps) against the plane shader."""
+import dataclasses
 import math
 
 import numpy as np
@@ -70,3 +71,30 @@ def test_rotating_light_normal_and_view_together_changes_nothing(equirect):
         out.append({k: np.asarray(v)[:, 0] for k, v in t.items()})
     np.testing.assert_allclose(out[1]["diffuse"], out[0]["diffuse"], rtol=2e-3)
     np.testing.assert_allclose(out[1]["specular"], out[0]["specular"], rtol=0.03)
+
+
+def test_the_prefiltered_technique_shades_like_the_filtered_one_under_smooth_light():
+    """Both techniques estimate the same first sum; under smooth light and at the roughness of one of the chain's
+    levels (0.5 is level 3 of 5 with the quadratic mapping: no interpolation between levels) they agree within
+    2.5 % (32 filtered samples per pixel against 64 per texel), and the chain is built in the dual paraboloid's stage, timed as its own key."""
+    from realtime_model import envmap
+    from realtime_model._dr import opaque
+    H, W = 64, 128
+    th = (np.arange(H) + 0.5) / H * np.pi
+    ph = (np.arange(W) + 0.5) / W * 2 * np.pi
+    T, F = np.meshgrid(th, ph, indexing="ij")
+    sky = 1.0 + 0.6 * np.cos(T) + 0.3 * np.sin(T) * np.cos(F)
+    env = envmap.Equirect.from_array(np.stack([sky, 0.8 * sky, 0.6 * sky], -1).astype(np.float32))
+    m = P.Material("oak", (0.45, 0.30, 0.18), 0.5, 0.0)
+    out = {}
+    for method in ("fis_dp", "prefiltered"):
+        s = P.RealtimeSettings().with_overrides({"dp.resolution": 64, "specular.method": method})
+        pre = P.precompute(env, s)
+        assert (pre.prefiltered is not None) == (method == "prefiltered")
+        assert (pre.seconds["prefilter"] > 0) == (method == "prefiltered")
+        wo = P.view_direction(np.array([0.0, 40.0, 70.0]), np.array([0.0, 90.0, 200.0]))
+        spec = P.shade_plane_terms(pre, m, Array3f(*[w.astype(np.float32) for w in wo.T]))["specular"]
+        out[method] = np.stack([np.asarray(c) for c in spec], -1)
+    assert np.allclose(out["prefiltered"], out["fis_dp"], rtol=0.025)
+    with pytest.raises(ValueError, match="no prefiltered chain"):
+        P.first_sum(dataclasses.replace(pre, prefiltered=None), opaque([0.0, 0.0, 1.0]), 0.5)

@@ -238,3 +238,12 @@ def test_bigger_luts_and_bilinear_lookup_approach_the_exact_albedo():
     e8, e32 = err(8, "bilinear"), err(32, "bilinear")
     assert e32 < e8 / 3
     assert err(8, "nearest") > e8
+
+
+def test_the_prefiltered_knobs_are_checked():
+    from realtime_model.settings import RealtimeSettings
+    for key, bad in (("specular.method", "cubemap"), ("specular.storage", "octahedral"),
+                     ("specular.lod_mapping", "log"), ("specular.prefilter_samples", 0),
+                     ("specular.prefilter_levels", 33), ("specular.prefilter_min_size", 0)):
+        with pytest.raises(ValueError, match=key.replace(".", r"\.")):
+            RealtimeSettings().with_overrides({key: bad})

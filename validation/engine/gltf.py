@@ -5,12 +5,13 @@ The extension (KhronosGroup/glTF, ``extensions/2.0/Vendor/EXT_lights_image_based
 N mips x 6 faces (+X, -X, +Y, -Y, +Z, -Z), mip k of side ``size >> k`` for roughness k / (N - 1)
 ("evenly over roughness 0 to 1"), the last one at least 16 texels. Each texel holds the model's own
 prefiltered radiance :math:`\tilde L(d, r)` (:func:`realtime_model.split_sum.prefiltered_radiance`,
-n = v = d, with the settings' filtered importance sampling of the dual paraboloid) at the texel's
+n = v = d, with the settings' filtered importance sampling of the dual paraboloid, ``specular.prefilter_samples``
+samples per texel, as the ``prefiltered`` technique's own prefilter, :mod:`realtime_model.prefiltered`) at the texel's
 direction d, in the glTF frame (:mod:`.frames`).
 
-Faces follow OpenGL's cube map table (major axis, then s_c, t_c: +X (-z, -y), -X (+z, -y), +Y (+x, +z),
--Y (+x, -z), +Z (+x, -y), -Z (-x, -y)), with image row i at t = (i + 1/2)/size and column j at
-s = (j + 1/2)/size: the image as a GL cube map samples it, i.e. flipped from the viewed-from-inside
+Faces follow OpenGL's cube map table (:mod:`realtime_model.cubemap`: major axis, then s_c, t_c: +X (-z, -y),
+-X (+z, -y), +Y (+x, +z), -Y (+x, -z), +Z (+x, -y), -Z (-x, -y)), with image row i at t = (i + 1/2)/size and
+column j at s = (j + 1/2)/size: the image as a GL cube map samples it, i.e. flipped from the viewed-from-inside
 picture, as the extension asks. The PNG faces are RGBD (the extension's HDR packing, Babylon.js's
 ``toRGBD``: D = floor(max(255 / max(r, g, b), 1)) / 255, RGB = (colour D)^(1/2.2), 8 bits each);
 RGBD holds values up to 255, to 8 bits from 1 up (below 1, D = 1 and the precision falls with the value), so
@@ -29,53 +30,14 @@ import numpy as np
 from ..io.exr import write_exr_rgb
 from ..io.files import atomic_write
 from ..io.png import png_bytes
+from realtime_model.cubemap import FACES, cube_taps, face_directions, sample_cube  # noqa: F401  (the GL layout)
+
 from . import frames, sh
 
-FACES = ("px", "nx", "py", "ny", "pz", "nz")
 #: The smallest mip of the specular cube (the extension's "say, 16x16" for roughness 1).
 MIN_MIP = 16
 #: RGBD's largest value (Babylon's ``rgbdMaxRange``).
 RGBD_MAX = 255.0
-
-
-def face_directions(face: int, size: int) -> np.ndarray:
-    """Unit directions ``(size, size, 3)`` of the texel centres of cube face ``face`` (0..5, +X..-Z)."""
-    c = 2.0 * (np.arange(size) + 0.5) / size - 1.0
-    tc, sc = np.meshgrid(c, c, indexing="ij")  # row i <-> t, column j <-> s
-    one = np.ones_like(sc)
-    d = [np.stack([one, -tc, -sc], -1), np.stack([-one, -tc, sc], -1), np.stack([sc, one, tc], -1),
-         np.stack([sc, -one, -tc], -1), np.stack([sc, -tc, one], -1), np.stack([-sc, -tc, -one], -1)][face]
-    return d / np.linalg.norm(d, axis=-1, keepdims=True)
-
-
-def cube_taps(d: np.ndarray, N: int) -> tuple:
-    """The bilinear taps of directions ``(M, 3)`` on an N x N cube: ``face, (i0, j0), (i1, j1), fu, fv``.
-
-    The inverse of :func:`face_directions` by OpenGL's selection rule: the face of the major axis, then
-    s = (s_c / |m| + 1) / 2, t = (t_c / |m| + 1) / 2; clamped to the face's edge texels."""
-    d = np.asarray(d, dtype=np.float64)
-    x, y, z = d[:, 0], d[:, 1], d[:, 2]
-    ax, ay, az = np.abs(x), np.abs(y), np.abs(z)
-    face = np.where((ax >= ay) & (ax >= az), np.where(x >= 0, 0, 1),
-                    np.where(ay >= az, np.where(y >= 0, 2, 3), np.where(z >= 0, 4, 5)))
-    table = {0: (-z, -y, ax), 1: (z, -y, ax), 2: (x, z, ay), 3: (x, -z, ay), 4: (x, -y, az), 5: (-x, -y, az)}
-    sc, tc, ma = np.zeros_like(x), np.zeros_like(x), np.ones_like(x)
-    for f, (s_f, t_f, m_f) in table.items():
-        sel = face == f
-        sc[sel], tc[sel], ma[sel] = s_f[sel], t_f[sel], m_f[sel]
-    u = np.clip((sc / ma + 1.0) * 0.5 * N - 0.5, 0.0, N - 1.0)
-    v = np.clip((tc / ma + 1.0) * 0.5 * N - 0.5, 0.0, N - 1.0)
-    j0, i0 = np.floor(u).astype(int), np.floor(v).astype(int)
-    return face, (i0, j0), (np.minimum(i0 + 1, N - 1), np.minimum(j0 + 1, N - 1)), u - j0, v - i0
-
-
-def sample_cube(faces: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """Bilinear lookup of ``faces`` ``(6, N, N, 3)`` at directions ``(M, 3)`` (:func:`cube_taps`)."""
-    face, (i0, j0), (i1, j1), fu, fv = cube_taps(d, faces.shape[1])
-    fu, fv = fu[:, None], fv[:, None]
-    top = faces[face, i0, j0] * (1 - fu) + faces[face, i0, j1] * fu
-    bottom = faces[face, i1, j0] * (1 - fu) + faces[face, i1, j1] * fu
-    return top * (1 - fv) + bottom * fv
 
 
 def prefiltered_cube(dp, size: int, specular) -> list:
@@ -93,7 +55,7 @@ def prefiltered_cube(dp, size: int, specular) -> list:
         d = np.concatenate([face_directions(f, r).reshape(-1, 3) for f in range(6)]) @ to_decorval.T
         rough = k / (n_mips - 1) if n_mips > 1 else 0.0
         L = prefiltered_radiance(dp, Array3f(*(d[:, i].astype(np.float32) for i in range(3))), rough,
-                                 specular.samples, specular.lod_bias, specular.sequence, specular.lod_formula)
+                                 specular.prefilter_samples, specular.lod_bias, specular.sequence, specular.lod_formula)
         mips.append(np.stack([np.asarray(L[c], np.float64) for c in range(3)], -1).reshape(6, r, r, 3))
     return mips
 

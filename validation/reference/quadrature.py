@@ -203,16 +203,24 @@ def exact_first_sum(env: _envmap.Equirect, R, roughness: float, supersample: int
 
     With n = v = R the sample density is :math:`p(l) = D(h)/4`, h the half vector of R and l.
     """
-    R = np.asarray(R, float) / np.linalg.norm(R)
+    return exact_first_sums(env, np.asarray(R, float)[None], roughness, supersample)[0]
+
+
+def exact_first_sums(env: _envmap.Equirect, Rs, roughness: float, supersample: int = 4) -> np.ndarray:
+    """:func:`exact_first_sum` at every direction of ``Rs`` ``(M, 3)``, ``(M, 3)``: the map's grid is looked up once."""
     d, w, L = _grid(env, supersample, upper_only=False)
-    h = d + R
-    h /= np.maximum(np.linalg.norm(h, axis=1, keepdims=True), 1e-300)
     a = max(roughness * roughness, 1e-4)
     a2 = a * a
-    NoH = h @ R
-    D = np.where(NoH > 0, a2 / (math.pi * (NoH ** 2 * (a2 - 1) + 1) ** 2), 0.0)
-    wt = D * np.maximum(d @ R, 0.0) * w
-    return (L * wt[:, None]).sum(axis=0) / wt.sum()
+    out = []
+    for R in np.asarray(Rs, float):
+        R = R / np.linalg.norm(R)
+        h = d + R
+        h /= np.maximum(np.linalg.norm(h, axis=1, keepdims=True), 1e-300)
+        NoH = h @ R
+        D = np.where(NoH > 0, a2 / (math.pi * (NoH ** 2 * (a2 - 1) + 1) ** 2), 0.0)
+        wt = D * np.maximum(d @ R, 0.0) * w
+        out.append((L * wt[:, None]).sum(axis=0) / wt.sum())
+    return np.array(out)
 
 
 def sh_float64(rgb: np.ndarray, order: int = 3) -> np.ndarray:

@@ -62,7 +62,7 @@ def test_cube_faces_are_the_prefiltered_levels_within_bilinear_error(exported):
         rough = k / (len(mips) - 1)
         dec = d @ frames.FRAMES["gltf"]  # glTF-frame directions in decorval's frame
         exact = prefiltered_radiance(pre.dp, Array3f(*(dec[:, i].astype(np.float32) for i in range(3))), rough,
-                                     sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula)
+                                     sp.prefilter_samples, sp.lod_bias, sp.sequence, sp.lod_formula)
         exact = np.stack([np.asarray(exact[c], np.float64) for c in range(3)], -1)
         got = gltf.sample_cube(faces, d)
         face, (i0, j0), (i1, j1), _, _ = gltf.cube_taps(d, N)
