@@ -117,3 +117,41 @@ def test_cube_and_dual_paraboloid_stores_agree_within_their_resampling_error(equ
             assert ok.mean() > 0.98, (r, n, ok.mean())
             diffs.append(np.sqrt(np.mean(diff ** 2)))
         assert diffs[1] < diffs[0] / 2.5, (r, diffs)
+
+
+#: The prefiltered technique with every knob at its accurate end: 65536 filtered samples per texel, 12 levels
+#: (linear: a roughness step of 1/11) none below 32 texels a side, and a 128 x 4096-sample LUT.
+ACCURATE_END = {"specular.method": "prefiltered", "specular.prefilter_samples": 65536, "dp.resolution": 128,
+                "specular.prefilter_levels": 12, "specular.prefilter_min_size": 32, "specular.lod_mapping": "linear",
+                "lut.size": 128, "lut.samples": 4096}
+#: What the accurate end must reach: the mean over views of |relative luminance error| of the specular term.
+SPLIT_SUM_LIMIT_TOLERANCE = 0.015
+
+
+@pytest.mark.nightly
+@pytest.mark.parametrize("name", ["interior", "courtyard", "city", "night", "studio", "sunrise"])
+def test_at_its_accurate_end_the_technique_converges_to_the_split_sum_limit(name, equirect):
+    """The specular term of the whole technique (prefilter, chain, lookup, LUT) against Karis' first sum without
+    sampling error times the exact directional albedo (float64 quadratures), for a bright metal (F0 = 0.9) seen
+    from 12 views (cos theta uniform in [0.1, 1]), per roughness the decor materials span. Roughness below 0.45
+    is left out: there the filtered-IS prefilter at 65536 samples still misses the brightest small lights by
+    2-3 % on average (its own estimate at R, without any storage, does too: the chain is not the limit)."""
+    from realtime_model import pipeline as P
+    from realtime_model._dr import opaque
+    from realtime_model.settings import RealtimeSettings
+    from validation.reference.quadrature import exact_first_sums, specular_albedo_quadrature
+    env = equirect(name)
+    pre = P.precompute(env, RealtimeSettings().with_overrides(ACCURATE_END))
+    rng = np.random.default_rng(7)
+    wos = P.view_direction(np.degrees(np.arccos(rng.uniform(0.1, 1.0, 12))), rng.uniform(0.0, 360.0, 12))
+    y = np.array([0.2126, 0.7152, 0.0722])
+    c = (0.9, 0.9, 0.9)
+    for r in (0.45, 0.6, 0.75, 0.9):
+        first = exact_first_sums(env, wos * [-1, -1, 1], r, supersample=2)
+        errs = []
+        for wo, f in zip(wos, first):
+            spec = P.shade_plane_terms(pre, P.Material("m", c, r, 1.0), opaque(wo))["specular"]
+            want = f * specular_albedo_quadrature(float(wo[2]), r, np.asarray(c))
+            errs.append(float(np.asarray(spec[0])[0] * y[0] + np.asarray(spec[1])[0] * y[1]
+                              + np.asarray(spec[2])[0] * y[2]) / float(want @ y) - 1.0)
+        assert np.mean(np.abs(errs)) < SPLIT_SUM_LIMIT_TOLERANCE, (name, r, np.round(errs, 4))

@@ -11,7 +11,10 @@ Per env map size, with the seed's stage names:
   precompute: fused SH, convolve, the dual-paraboloid chain);
 - the forward shading pass, per million shaded pixels at the stated sample count;
 - the ``dp.supersample`` trade: the total at 1, 2 and 4 lookups per texel side, beside the error
-  each leaves in the dual-paraboloid levels of a captured map.
+  each leaves in the dual-paraboloid levels of a captured map;
+- the specular techniques side by side (``specular.method``, :data:`TECHNIQUES`): per size, each one's
+  per-frame precompute (the pipeline's total, with the prefilter of the ``prefiltered`` chain in the dual
+  paraboloid and in a cube), and at the size nearest 2048 x 1024 the forward pass of each.
 
 Every stage is synchronised (drjit is lazy: each timed call evaluates its outputs with ``dr.eval``
 and waits with ``dr.sync_thread``), the first call is timed apart as warm-up (it includes JIT
@@ -197,14 +200,21 @@ def numpy_stages(rgb: np.ndarray, settings, repeats: int) -> dict:
             "total": {k: (t_sh[k] + t_dp[k] if k.endswith("_ms") else t_sh[k]) for k in t_sh}}
 
 
-def forward_ms_per_mpx(rgb: np.ndarray, settings, samples_list, repeats: int, pixels: int = 1 << 16) -> dict:
-    env = _envmap.Equirect.from_array(rgb)
-    pre = _pipe.precompute(env, settings)
+def _forward_views(pixels: int) -> Array3f:
+    """``pixels`` random view directions above the plane (the forward pass's input)."""
     rng = np.random.default_rng(1)
     z = 0.05 + 0.95 * rng.random(pixels)
     ph = 2 * math.pi * rng.random(pixels)
     r = np.sqrt(1 - z * z)
-    wo = Array3f(from_numpy(r * np.cos(ph)), from_numpy(r * np.sin(ph)), from_numpy(z))
+    return Array3f(from_numpy(r * np.cos(ph)), from_numpy(r * np.sin(ph)), from_numpy(z))
+
+
+def forward_ms_per_mpx(rgb: np.ndarray, settings, samples_list, repeats: int, pixels: int = 1 << 16) -> dict:
+    """The forward pass of ``fis_dp`` per million pixels at each of ``samples_list`` samples."""
+    settings = settings.with_overrides({"specular.method": "fis_dp"})
+    env = _envmap.Equirect.from_array(rgb)
+    pre = _pipe.precompute(env, settings)
+    wo = _forward_views(pixels)
     mat = _pipe.Material("bench", (0.45, 0.30, 0.18), 0.45, 0.0)
     out = {}
     for n in samples_list:
@@ -268,6 +278,38 @@ def supersample_trade(rgb: np.ndarray, settings, repeats: int) -> dict:
     return out
 
 
+#: The specular techniques the bench sets side by side: name -> the settings that select it.
+TECHNIQUES = {"fis_dp": {"specular.method": "fis_dp"},
+              "prefiltered (dp)": {"specular.method": "prefiltered", "specular.storage": "dp"},
+              "prefiltered (cube)": {"specular.method": "prefiltered", "specular.storage": "cube"}}
+
+
+def technique_costs(rgb: np.ndarray, settings, repeats: int, forward: bool = False, pixels: int = 1 << 16) -> dict:
+    """Per technique of :data:`TECHNIQUES` (with ``settings``' other knobs): the per-frame precompute (``total``,
+    and ``prefilter``, the chain's part of it) and, if ``forward``, the forward pass per million pixels."""
+    env = _envmap.Equirect.from_array(rgb)
+    lut = np.zeros((2, 2, 2), np.float32)
+    mat = _pipe.Material("bench", (0.45, 0.30, 0.18), 0.45, 0.0)
+    out = {}
+    for name, over in TECHNIQUES.items():
+        st = settings.with_overrides(over)
+
+        def total():
+            pre = _pipe.precompute(env, st, lut=lut)
+            _sync(pre.dp.rgba, *([pre.prefiltered.texture.rgba] if pre.prefiltered is not None else []))
+        row = {"total": _time(total, repeats)}
+        pre = _pipe.precompute(env, st, lut=_pipe.build_lut(st))
+        if pre.prefiltered is not None:
+            row["prefilter"] = _time(lambda: _sync(_pipe.prefilter(pre.dp, st).texture.rgba), repeats)
+            row["texels"] = pre.prefiltered.texels
+        if forward:
+            wo = _forward_views(pixels)
+            t = _time(lambda: _sync(_pipe.shade_plane(pre, mat, wo)), repeats)
+            row["forward_ms_per_mpx"] = {k: (v * (1_000_000 / pixels) if k.endswith("_ms") else v) for k, v in t.items()}
+        out[name] = row
+    return out
+
+
 def growth_exponent(xs, ys) -> float:
     """k of ys ~ xs^k by least squares in log-log; NaN with fewer than two points or a time of 0."""
     if len(xs) < 2 or min(ys) <= 0:
@@ -291,6 +333,11 @@ def device_name(backend: str = "llvm") -> str:
     except OSError:
         pass
     return platform.processor() or platform.machine()
+
+
+def _nearest_2048(sizes) -> tuple:
+    """The size nearest 2048 x 1024 (the forward pass's and the trade's)."""
+    return sizes[min(range(len(sizes)), key=lambda i: abs(sizes[i][0] - 2048))]
 
 
 def run_bench(sizes, backend: str, repeats: int = 7, samples=(8, 32, 128), settings=None, progress=None) -> dict:
@@ -317,9 +364,10 @@ def run_bench(sizes, backend: str, repeats: int = 7, samples=(8, 32, 128), setti
         tot = st["total"]["median_ms"]
         data["sizes"][key] = {
             "texels": w * h, "stages": st, "dp_operator": operator, "numpy": npy, "floor": fl,
+            "techniques": technique_costs(rgb, settings, repeats, forward=(w, h) == _nearest_2048(sizes)),
             "ratios": {"total_over_floor": tot / fl["median_ms"] if fl["median_ms"] > 0 else None,
                        "numpy_over_total": npy["total"]["median_ms"] / tot if tot > 0 else None}}
-    w0, h0 = sizes[min(range(len(sizes)), key=lambda i: abs(sizes[i][0] - 2048))]
+    w0, h0 = _nearest_2048(sizes)
     # the trade before the forward pass, whose large arrays would otherwise share the caches with it
     data["supersample_trade"] = dict(supersample_trade(_map(w0, h0), settings, repeats), size=f"{w0}x{h0}")
     data["forward"] = {"size": f"{w0}x{h0}", "ms_per_mpx": forward_ms_per_mpx(_map(w0, h0), settings, samples, repeats)}

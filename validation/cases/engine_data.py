@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from realtime_model import dual_paraboloid as _dp
+from realtime_model import pipeline as _pipe
 
 from ..engine import images as _images
 from ..engine import sh as _sh
@@ -31,13 +32,16 @@ from ..io.files import file_digest
 def with_engine_data(pre, engine, lut):
     """``pre`` with the SH and dual paraboloid of ``engine`` (:class:`validation.config.engine.EngineData`, or
     None) and the LUT ``lut`` (:class:`validation.config.engine.EngineLUT`, or None) in place of its own;
-    stages ``pre`` left out stay out."""
+    stages ``pre`` left out stay out. With ``specular.method = "prefiltered"`` the chain is prefiltered again
+    from the engine's dual paraboloid."""
     changes = {}
     if engine is not None and engine.sh is not None and "sh" in pre.stages:
         E = np.array(engine.sh.E, dtype=np.float64)
         changes.update(irradiance_sh=E, sh_coeffs=E / _sh.A_K[:, None], irradiance_matrices=None)
     if engine is not None and engine.dp_levels is not None and "dual_paraboloid" in pre.stages:
         changes["dp"] = _dp.from_levels(_images.read_dp_levels(engine.dp_levels))
+        if pre.prefiltered is not None:  # the prefiltered technique filters the engine's chain, not decorval's
+            changes["prefiltered"] = _pipe.prefilter(changes["dp"], pre.settings)
     if lut is not None and "lut" in pre.stages:
         changes["lut"] = _images.read_lut(lut.file, lut.axes)
     return dataclasses.replace(pre, **changes) if changes else pre

@@ -45,13 +45,14 @@ def shading_ms_per_mpx(pre, material) -> float:
 
 
 def precompute_ms(pre) -> float:
-    """Measured milliseconds of the per-map precomputation (SH + dual-paraboloid mips), warm.
+    """Measured milliseconds of the per-map precomputation (SH + dual-paraboloid mips, and the prefiltered chain
+    with ``specular.method = "prefiltered"``), warm.
 
     Repeats the precomputation of ``pre`` on its own map and settings so that, as for
     :func:`shading_ms_per_mpx`, JIT compilation of first calls is not counted.
     """
     again = _pipe.precompute(pre.env, pre.settings, pre.lut, stages=pre.stages)
-    return 1000.0 * (again.seconds["sh"] + again.seconds["dual_paraboloid"])
+    return 1000.0 * (again.seconds["sh"] + again.seconds["dual_paraboloid"] + again.seconds["prefilter"])
 
 
 def _ms_per_mpx(fn) -> float:
@@ -82,12 +83,11 @@ def stage_costs(pre, lights=()) -> dict:
     if "sh" in pre.stages:
         out["sh"] = {"precompute_ms": 1000.0 * again.seconds["sh"],
                      "shade_ms_per_mpx": _ms_per_mpx(lambda: _pipe.irradiance(pre, views))}
-    if "dual_paraboloid" in pre.stages:
-        sp = s.specular
+    if "dual_paraboloid" in pre.stages:  # with its technique's per-pixel first sum (and the prefilter, per frame)
         out["dual_paraboloid"] = {
-            "precompute_ms": 1000.0 * again.seconds["dual_paraboloid"],
-            "shade_ms_per_mpx": _ms_per_mpx(lambda: _ss.prefiltered_radiance(
-                pre.dp, views, Float(opaque(r)), sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula))}
+            "precompute_ms": 1000.0 * (again.seconds["dual_paraboloid"] + again.seconds["prefilter"]),
+            "prefilter_ms": 1000.0 * again.seconds["prefilter"], "method": s.specular.method,
+            "shade_ms_per_mpx": _ms_per_mpx(lambda: _pipe.first_sum(pre, views, Float(opaque(r))))}
     if "lut" in pre.stages:
         out["lut"] = {"precompute_ms": 1000.0 * again.seconds["lut"], "per": "settings",
                       "shade_ms_per_mpx": _ms_per_mpx(lambda: _ss.lut_lookup(pre.lut, views.z, Float(opaque(r)),

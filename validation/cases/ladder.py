@@ -11,7 +11,12 @@ step            value (RGB radiance towards the viewer)
 ``sh_diffuse``  the diffuse term from SH irradiance (order and window as set); specular exact
 ``dp_filtered`` specular by filtered importance sampling of the dual-paraboloid mips, without the
                 split sum (:func:`realtime_model.split_sum.specular_filtered_is`)
-``split_sum``   prefiltered radiance (first sum) times the exact directional albedo (second sum)
+``split_sum``   prefiltered radiance (first sum) times the exact directional albedo (second sum); with
+                ``specular.method = "prefiltered"``, the first sum is the prefilter's own estimate at R
+                (``specular.prefilter_samples``), before it is stored
+``prefiltered_storage``  only with ``prefiltered``: the first sum read from the prefiltered chain (its levels,
+                texel resampling and lod mapping) times the exact albedo; ``fis_dp`` has ``dp_filtered``
+                instead (:func:`realtime_model.split_sum.specular_filtered_is` has no prefiltered counterpart)
 ``lut_storage`` the second sum from the BRDF LUT as stored (size, precision, G term, filter):
                 the real-time model's value lit by the true HDR map
 ``ldr_capture`` the same model lit by the map as the 360-degree LDR camera captures it, boosted back
@@ -121,13 +126,19 @@ def ladder_steps(pre: _pipe.Precomputed, material: _pipe.Material, theta_deg: fl
         values.append(("sh_diffuse", rt_diffuse + spec_exact))
     if material.specular:
         sp = s.specular
-        fis = _rgb(_ss.specular_filtered_is(pre.dp, wo_d, material.base_color, r, m, sp.samples, sp.lod_bias,
-                                            sp.sequence, sp.lod_formula))
         R = opaque((-float(wo[0]), -float(wo[1]), float(wo[2])))
-        first = _rgb(_ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula))
         albedo = specular_albedo_quadrature(float(wo[2]), r, base_color_to_F0(c, m))
-        values += [("dp_filtered", rt_diffuse + fis), ("split_sum", rt_diffuse + first * albedo),
-                   ("lut_storage", np.asarray(rt.rgb, float))]
+        if sp.method == "prefiltered":
+            first = _rgb(_ss.prefiltered_radiance(pre.dp, R, r, sp.prefilter_samples, sp.lod_bias, sp.sequence,
+                                                  sp.lod_formula))
+            values += [("split_sum", rt_diffuse + first * albedo),
+                       ("prefiltered_storage", rt_diffuse + _rgb(_pipe.first_sum(pre, R, r)) * albedo)]
+        else:
+            fis = _rgb(_ss.specular_filtered_is(pre.dp, wo_d, material.base_color, r, m, sp.samples, sp.lod_bias,
+                                                sp.sequence, sp.lod_formula))
+            first = _rgb(_ss.prefiltered_radiance(pre.dp, R, r, sp.samples, sp.lod_bias, sp.sequence, sp.lod_formula))
+            values += [("dp_filtered", rt_diffuse + fis), ("split_sum", rt_diffuse + first * albedo)]
+        values.append(("lut_storage", np.asarray(rt.rgb, float)))
     if rt_ldr is not None:
         values.append(("ldr_capture", np.asarray(rt_ldr.rgb, float)))
     y_gt = float(gt.luminance)

@@ -17,7 +17,7 @@ def load_top_level(data: dict, f) -> dict:
     """
     unknown_keys(data, {"name", "spp", "gt_pixels", "gt_seed", "ladder", "cross_check", "pareto", "physical",
                         "settings", "envmaps", "lights", "materials", "sweep", "decors", "images", "stability",
-                        "gate", "clamp_bad_pixels", "views"}, f, "")
+                        "gate", "clamp_bad_pixels", "views", "techniques"}, f, "")
     required(data, ("name", "spp", "envmaps", "materials", "sweep"), f, "")
     name = check_name(data["name"], f, "name")
     spp = number(data["spp"], f, "spp", lo=2, hi=MAX_SPP, integer=True)
@@ -27,6 +27,7 @@ def load_top_level(data: dict, f) -> dict:
     cross_check = boolean(data.get("cross_check", True), f, "cross_check")
     stability = boolean(data.get("stability", False), f, "stability")
     physical = boolean(data.get("physical", True), f, "physical")
+    techniques = boolean(data.get("techniques", False), f, "techniques")
     pareto = data.get("pareto", [])
     if not isinstance(pareto, list) or not all(isinstance(x, str) for x in pareto):
         raise SuiteError(f"{f}: pareto = {shown(pareto)}: expected a list of \"KEY=V1,V2,...\" strings")
@@ -35,7 +36,8 @@ def load_top_level(data: dict, f) -> dict:
     except InputError as exc:  # the same syntax as --vary, reported as the suite's key
         raise SuiteError(f"{f}: pareto: {str(exc).removeprefix('--vary ')}") from None
     return dict(name=name, spp=int(spp), gt_pixels=int(gt_pixels), gt_seed=int(gt_seed), ladder=ladder,
-                cross_check=cross_check, stability=stability, physical=physical, pareto=pareto)
+                cross_check=cross_check, stability=stability, physical=physical, pareto=pareto,
+                techniques=techniques)
 
 
 def load_sweep(sw, f) -> tuple:

@@ -124,6 +124,7 @@ class Suite:
     physical_specs: tuple = ()  # ((material name, PhysicalSpec or None), ...)
     images: ImagesSpec | None = None
     stability: bool = False
+    techniques: bool = False  # the specular techniques side by side on the run's GT (validation.analysis.techniques)
     gt_seed: int = 0
     gate: dict | None = None  # the [gate] table, checked (validation.config.gate)
     engine_lut: object = None  # an engine's BRDF LUT (validation.config.engine.EngineLUT), or None

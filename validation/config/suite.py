@@ -41,6 +41,8 @@ cases are the product materials x envmaps x theta x phi. Keys::
     physical = true                # optional: also render GT with the physical BSDFs (model error)
     clamp_bad_pixels = false       # optional: every env map's clamp_bad_pixels unless its table says
     stability = false              # optional: run the stability checks (validation.cases.stability) into the report
+    techniques = false             # optional: both specular techniques (fis_dp, prefiltered) on the run's GT,
+                                   #   at a ladder of costs each (validation.analysis.techniques)
     [[decors]]                     # optional: decor materials as maps (validation.io.maps, validation.cases.decor)
     name = "my_oak"
     maps = "../decor/my_oak"       # a folder of maps, or procedural = "wood_knot" (+ resolution, seed)

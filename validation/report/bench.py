@@ -107,6 +107,37 @@ def _supersample_trade(data) -> str | None:
     return "\n".join(h)
 
 
+def _techniques(data) -> str | None:
+    """Each specular technique's per-frame precompute per size and its forward pass, side by side."""
+    keys = [k for k in data["sizes"] if "techniques" in data["sizes"][k]]
+    if not keys:
+        return None
+    names = list(data["sizes"][keys[0]]["techniques"])
+    h = ["<h2>Specular techniques: per-frame precompute and forward pass</h2><p>"
+         "<code>fis_dp</code>: filtered importance sampling of the dual paraboloid per pixel "
+         f"({data['settings']['specular']['samples']} samples); <code>prefiltered</code>: the first sum prefiltered "
+         f"once per frame ({data['settings']['specular']['prefilter_samples']} samples per texel, "
+         f"{data['settings']['specular']['prefilter_levels']} levels), one lookup per pixel. Total = the pipeline's "
+         "precompute (SH, dual paraboloid, and the prefilter); frame = total + the forward pass of 1 Mpx.</p>"
+         "<table><tr><th class='l'>technique</th>"
+         + "".join(f"<th>{k}<br>total ms</th><th>{k}<br>prefilter ms</th>" for k in keys)
+         + "<th>forward ms / Mpx</th><th>frame ms (1 Mpx)</th></tr>"]
+    for n in names:
+        h.append(f"<tr><td class='l'>{esc(n)}</td>")
+        fw = None
+        for k in keys:
+            row = data["sizes"][k]["techniques"][n]
+            pf = row.get("prefilter")
+            h.append(f"<td>{row['total']['median_ms']:.1f}</td><td>{pf['median_ms']:.1f}</td>" if pf else
+                     f"<td>{row['total']['median_ms']:.1f}</td><td>–</td>")
+            if "forward_ms_per_mpx" in row:
+                fw = (row["forward_ms_per_mpx"]["median_ms"], row["total"]["median_ms"], k)
+        h.append(f"<td>{fw[0]:.0f} ({fw[2]})</td><td>{fw[0] + fw[1]:.0f}</td>" if fw else "<td>–</td><td>–</td>")
+        h.append("</tr>")
+    h.append("</table>")
+    return "\n".join(h)
+
+
 def _forward_and_growth(data) -> str:
     """The forward pass per million pixels, the fitted growth exponents and their plot."""
     fw = data["forward"]["ms_per_mpx"]
@@ -129,6 +160,7 @@ def build_bench_report(data: dict, out_path) -> Path:
             f"(whose extra time, mostly JIT compilation, is the 'jit' column); versions "
             f"{esc(str(data['versions']))}."
             + (" GPU (cuda): not measured on this machine." if data["backend"] != "cuda" else "") + "</p>"]
-    sections = [_stages(data), _operator(data), _baselines(data), _supersample_trade(data), _forward_and_growth(data)]
+    sections = [_stages(data), _operator(data), _baselines(data), _supersample_trade(data), _techniques(data),
+                _forward_and_growth(data)]
     out_path.write_text(html_page("decorval bench", head + [s for s in sections if s is not None]))
     return out_path

@@ -13,7 +13,8 @@ from .page import cell_color, esc, figure_png, img, panel_grid, pct, signed_pct,
 #: The steps after GT, in the order they add their approximations.
 LADDER_ORDER = tuple(s for s in LADDER_STEPS if s != "gt")
 #: Bar colours of the shader's steps in the error budget plot.
-STEP_COLORS = dict(zip(LADDER_ORDER, ("0.7", "tab:green", "tab:orange", "tab:red", "tab:purple")))
+STEP_COLORS = {"exact": "0.7", "sh_diffuse": "tab:green", "dp_filtered": "tab:orange", "split_sum": "tab:red",
+               "prefiltered_storage": "tab:brown", "lut_storage": "tab:purple"}
 
 
 def _intro(cases) -> list:

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..analysis.scoring import Z_RESOLVED
 from ..analysis.summary import rel_error
-from . import accuracy, envmaps, gt_check, images, ladder, noise, physical, stability, stages, sweep
+from . import accuracy, envmaps, gt_check, images, ladder, noise, physical, stability, stages, sweep, techniques
 from .compare import gate_banner
 from .context import ReportContext
 from .page import esc, html_page
@@ -29,6 +29,7 @@ SECTIONS = (
     accuracy.absolute_plot,
     images.images_section,
     sweep.pareto_section,
+    techniques.techniques_section,
     noise.gt_noise_section,
     stability.stability_section,
     envmaps.envmaps_section,
@@ -57,7 +58,7 @@ def header(data, ctx) -> str:
               if em.get("engine")]
     if engine:
         h.append("<p><b>These errors are of an engine's precomputation, not the model's own</b> (the ladder's "
-                 "sh_diffuse, dp_filtered and lut_storage parts show each engine stage's share):<br>"
+                 "sh_diffuse, dp_filtered (or prefiltered_storage) and lut_storage parts show each engine stage's share):<br>"
                  + "<br>".join(engine) + "</p>")
     frames = [esc(em["name"]) for em in data["envmaps"] if em.get("ldr_frame")]
     if frames:

@@ -342,7 +342,8 @@ class SuiteRunner:
         _progress.image_line(self.progress, len(self.data["images"]), total, rec, time.perf_counter() - t_start)
 
     def finish(self) -> None:
-        """Stability checks, summaries, the GT noise check and study, the Pareto sweep; NaN is an error."""
+        """Stability checks, summaries, the GT noise check and study, the Pareto sweep, the techniques side by
+        side; NaN is an error."""
         from ..cases.study import gt_noise_study
         if self.suite.stability:
             from ..cases.stability import run_checks
@@ -358,6 +359,9 @@ class SuiteRunner:
         if self.suite.pareto:
             from .sweep import pareto_on_run
             self.data["pareto"] = pareto_on_run(self.suite, cases, self.progress, self.gt_cache)
+        if self.suite.techniques and any(m.specular for m in self.suite.materials):
+            from .sweep import techniques_on_run
+            self.data["techniques"] = techniques_on_run(self.suite, cases, self.progress, self.gt_cache)
         _progress.gt_noise_warning(self.data["gt_noise"]["check"])
         _progress.gt_check_warnings(self.data["gt_check"])
         self.data["finished"] = _now()

@@ -33,6 +33,7 @@ from realtime_model._dr import vec3_from_numpy
 from realtime_model.tone_mapping import luminance
 
 from ..analysis.pareto import mark_front
+from ..analysis.techniques import TECHNIQUE_LADDERS, compare, technique_combos
 from ..analysis.summary import accuracy
 from ..analysis.scoring import display_record
 from ..cases.angle import display_exposure_of, gt_request, precompute_stages
@@ -55,6 +56,18 @@ def pareto_on_run(suite, cases: list, progress=sys.stderr, gt_cache=None) -> dic
     sweep = run_sweep(suite, [(k, list(v)) for k, v in suite.pareto], None, progress=progress, gts=gts,
                       gt_cache=gt_cache)
     return {k: sweep[k] for k in ("vary", "gt_mean_rel_stderr", "points")}
+
+
+def techniques_on_run(suite, cases: list, progress=sys.stderr, gt_cache=None) -> dict:
+    """The specular techniques side by side on a run's own GT (``techniques`` in the suite):
+    :func:`validation.analysis.techniques.compare` over the points of
+    :data:`~validation.analysis.techniques.TECHNIQUE_LADDERS`."""
+    gts = [{k: c["gt"][k] for k in GT_KEYS} for c in cases]
+    points = sweep_points(suite, technique_combos(), suite.cases(), gts, gt_cache, progress)
+    keep = ("settings", "mean_rel_error", "p95_rel_error", "max_rel_error", "precompute_ms", "shade_ms_per_mpx",
+            "frame_ms", "frame_ms_range")
+    return {"ladders": {t: {"key": k, "values": list(v)} for t, (k, v) in TECHNIQUE_LADDERS.items()},
+            "points": [{k: p[k] for k in keep} for p in points], "rows": compare(points, cases)}
 
 
 def render_gts(suite, cases, gt_cache=None, progress=sys.stderr) -> list:
@@ -104,26 +117,17 @@ def _rel_errors(harness, cases, gts, through_ldr: bool = False) -> tuple:
     return rel, codes, pre_ms, shade_ms, lut_ms
 
 
-def run_sweep(suite, vary: list, out_dir, progress=sys.stderr, gts=None, gt_cache=None) -> dict:
-    """GT once (or the given ``gts``, tables of :data:`GT_KEYS`, one per case; through ``gt_cache``), then
-    the real-time model at every combination. Writes ``out_dir/sweep.json`` (unless None); returns its data.
-    """
-    cases = suite.cases()
-    if gts is not None and len(gts) != len(cases):
-        raise ValueError("run_sweep: one GT per case")
-    gts = list(gts) if gts is not None else render_gts(suite, cases, gt_cache, progress)
-    gt_noise = float(np.mean([g["stderr_luminance"] / g["luminance"] for g in gts]))
-    keys = [k for k, _ in vary]
-    combos = list(itertools.product(*[v for _, v in vary])) or [()]
+def sweep_points(suite, combos: list, cases, gts, gt_cache=None, progress=sys.stderr, through_ldr: bool = False) -> list:
+    """One point per ``combos`` entry (a dict of settings overrides): the real-time model's accuracy over ``cases``
+    against ``gts`` and its measured costs (the module docstring's fields)."""
     points = []
-    for ci, values in enumerate(combos):
-        overrides = dict(zip(keys, values))
+    for ci, overrides in enumerate(combos):
         try:
             settings = suite.settings.with_overrides(overrides)
         except ValueError as exc:
             raise InputError(f"--vary {exc}") from None
         harness = RealtimeHarness(settings, store_beside(gt_cache), precompute_stages(suite))
-        rel, codes, pre_ms, shade_ms, lut_ms = _rel_errors(harness, cases, gts, any(k.startswith("ldr.") for k in keys))
+        rel, codes, pre_ms, shade_ms, lut_ms = _rel_errors(harness, cases, gts, through_ldr)
         pre_r = np.mean(np.array(pre_ms), axis=0)  # per repeat: the mean over the maps
         frames = pre_r + np.array(shade_ms)
         point = {"settings": overrides, **accuracy(rel.tolist()), "precompute_ms": float(np.median(pre_r)),
@@ -134,6 +138,21 @@ def run_sweep(suite, vary: list, out_dir, progress=sys.stderr, gts=None, gt_cach
         if progress is not None:
             print(f"[{ci + 1}/{len(combos)}] {overrides}: p95 |rel| {100 * point['p95_rel_error']:.2f}%, "
                   f"frame {point['frame_ms']:.0f} ms", file=progress, flush=True)
+    return points
+
+
+def run_sweep(suite, vary: list, out_dir, progress=sys.stderr, gts=None, gt_cache=None) -> dict:
+    """GT once (or the given ``gts``, tables of :data:`GT_KEYS`, one per case; through ``gt_cache``), then
+    the real-time model at every combination. Writes ``out_dir/sweep.json`` (unless None); returns its data.
+    """
+    cases = suite.cases()
+    if gts is not None and len(gts) != len(cases):
+        raise ValueError("run_sweep: one GT per case")
+    gts = list(gts) if gts is not None else render_gts(suite, cases, gt_cache, progress)
+    gt_noise = float(np.mean([g["stderr_luminance"] / g["luminance"] for g in gts]))
+    keys = [k for k, _ in vary]
+    combos = [dict(zip(keys, values)) for values in itertools.product(*[v for _, v in vary])] or [{}]
+    points = sweep_points(suite, combos, cases, gts, gt_cache, progress, any(k.startswith("ldr.") for k in keys))
     mark_front(points)
     data = {"schema_version": SWEEP_SCHEMA_VERSION, "kind": "sweep",
             "suite": {"name": suite.name, "file": str(suite.path), "spp": suite.spp, "gt_pixels": suite.gt_pixels},

@@ -10,7 +10,9 @@ from realtime_model import inverse_tone_mapping as itm, pipeline as P
 from validation.gt import scene as G
 from validation.analysis.ladder import marginal
 from validation.cases.ladder import exact_reference, ladder_steps
-from validation.records.vocabulary import LADDER_STEPS as STEPS
+from validation.records.vocabulary import ladder_steps_of
+
+STEPS = ladder_steps_of("fis_dp")
 from validation.cases.harness import RealtimeHarness
 from validation.reference.quadrature import exact_irradiance_up
 from validation.reference.monte_carlo import EnvSampler
@@ -83,3 +85,15 @@ def test_more_samples_bring_the_filtered_step_toward_the_exact_one(envmap_path):
         by = {x["step"]: x["rel_error"] for x in lad}
         errs.append(abs(by["dp_filtered"] - by["exact"]))
     assert errs[2] < errs[1] < errs[0] and errs[2] < 0.02, errs
+
+
+def test_the_prefiltered_technique_has_its_storage_step_instead_of_the_filtered_one(write_exr):
+    """Under constant light the prefilter and its chain are exact: both steps add nothing but float32."""
+    rgb = np.broadcast_to(L_CONST, (64, 128, 3)).astype(np.float32)
+    mat = P.Material("oak", (0.45, 0.30, 0.18), 0.45, 0.0)
+    settings = P.RealtimeSettings().with_overrides({"dp.resolution": 64, "specular.method": "prefiltered"})
+    lad, rt = _run(write_exr(rgb), rgb, mat, 60.0, 0.0, settings)
+    assert [s["step"] for s in lad] == list(ladder_steps_of("prefiltered")[:-1])
+    d = marginal(lad)
+    assert abs(d["prefiltered_storage"]) < 1e-5 and abs(lad[4]["rel_error"] - lad[1]["rel_error"]) < 1e-3
+    assert lad[-1]["rgb"] == pytest.approx(rt.rgb)

@@ -21,7 +21,7 @@ from validation.records.angle import (CaseRecord, EnvmapRecord, ExactRecord, GTR
                                       MaterialParams, RTRecord)
 from validation.records.image import ImageRecord
 from validation.records.results import ADDED_IN, SCHEMA_VERSION, read_results, results_schema, schema_error
-from validation.records.vocabulary import LADDER_STEPS
+from validation.records.vocabulary import LADDER_STEPS, ladder_steps_of
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -86,7 +86,7 @@ def test_every_record_round_trips(run_dir, results):
             assert r.to_json() == d and cls.from_json(r.to_json()) == r
             assert list(r.to_json()) == list(d)  # the same keys in the same order
     steps = [LadderStep.from_json(s) for c in results["cases"] for s in c["ladder"]]
-    assert {s.step for s in steps} == set(LADDER_STEPS)
+    assert {s.step for s in steps} == set(ladder_steps_of("fis_dp"))
 
 
 def test_to_json_hands_out_copies(results):

@@ -76,8 +76,9 @@ def test_sections_without_data_are_left_out(run_dir, tmp_path):
     data = json.loads((run_dir / "out" / "results.json").read_text())
     ctx = ReportContext.of(data, run_dir / "out")
     full = {s.__name__: s(data, ctx) for s in SECTIONS}
-    assert all(v for k, v in full.items() if k not in ("pareto_section", "stability_section")), full.keys()
-    assert full["pareto_section"] is None and full["stability_section"] is None  # not asked for by the suite
+    absent = ("pareto_section", "stability_section", "techniques_section")  # not asked for by the suite
+    assert all(v for k, v in full.items() if k not in absent), full.keys()
+    assert all(full[k] is None for k in absent)
     # results of an older or smaller run: no images, no ladder, no physical counterparts, no thumbnails
     del data["images"], data["images_noise"]
     for c in data["cases"]:
@@ -86,7 +87,8 @@ def test_sections_without_data_are_left_out(run_dir, tmp_path):
         del em["thumbnail_png"]
     ctx = ReportContext.of(data, tmp_path)
     gone = {s.__name__ for s in SECTIONS if s(data, ctx) is None}
-    assert gone == {"images_section", "ladder_section", "physical_section", "pareto_section", "stability_section"}
+    assert gone == {"images_section", "ladder_section", "physical_section", "pareto_section", "stability_section",
+                    "techniques_section"}
     html = build_report(data, tmp_path / "report.html").read_text()
     for h in ("Images:", "approximation ladder", "Model error", "Speed–accuracy", "Stability at the extremes"):
         assert h not in html, h
