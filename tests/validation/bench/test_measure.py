@@ -38,9 +38,16 @@ def test_bench_writes_json_and_report(tmp_path, capsys):
     assert err["16"]["0"] < 0.15
     assert set(d["growth"]) >= set(STAGES) | {"forward vs samples"}
     assert d["seed_table_1"]["stages_ms"]["total"] == list(SEED_TABLE_1["total"])
+    from validation.bench.measure import TECHNIQUES
+    for key, s in d["sizes"].items():
+        tech = s["techniques"]
+        assert set(tech) == set(TECHNIQUES)
+        assert "prefilter" not in tech["fis_dp"] and all("prefilter" in tech[k] for k in TECHNIQUES if k != "fis_dp")
+        # the forward pass of each technique only at the size nearest 2048 x 1024 (here the larger)
+        assert all(("forward_ms_per_mpx" in t) == (key == "128x64") for t in tech.values())
     html = (out / "bench.html").read_text()
     assert "Table 1" in html and "not measured" in html and "data:image/png;base64," in html
-    assert "dp.supersample" in html
+    assert "dp.supersample" in html and "Specular techniques" in html
 
 
 def test_bench_bad_input(capsys, tmp_path):

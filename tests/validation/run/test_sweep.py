@@ -146,3 +146,14 @@ def test_tune_with_several_conditions_scoped_to_cases(mini, tmp_path, capsys):
     assert main(["tune", str(mini), "--vary", "specular.samples=4", "--out", str(tmp_path / "u"), "--quiet",
                  "--target", "p95_rel_error<=1 where material=gold"]) == 2
     assert "matches none of the sweep's cases" in capsys.readouterr().err
+
+
+def test_a_sweep_and_tune_choose_between_the_specular_techniques(mini, tmp_path, capsys):
+    out = tmp_path / "m"
+    assert main(["sweep", str(mini), "--vary", "specular.method=fis_dp,prefiltered", "--out", str(out), "--quiet"]) == 0
+    pts = json.loads((out / "sweep.json").read_text())["points"]
+    assert [p["settings"]["specular.method"] for p in pts] == ["fis_dp", "prefiltered"]
+    assert pts[0]["rel_error"] != pts[1]["rel_error"]  # another first sum: other values
+    assert main(["tune", str(mini), "--vary", "specular.method=fis_dp,prefiltered", "--target", "p95_rel_error<=10",
+                 "--out", str(tmp_path / "t"), "--quiet"]) == 0
+    assert "specular.method" in capsys.readouterr().out
