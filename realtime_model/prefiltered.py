@@ -28,11 +28,13 @@ and level k is prefiltered for :math:`r_k = g^{-1}(k/(L - 1))` (:func:`level_rou
 at a level's own roughness reads that level alone.
 
 Storage (``specular.storage``): ``dp``, the dual paraboloid's layout (:mod:`.dual_paraboloid`), level k
-of side ``dp.resolution >> k`` per hemisphere, level 0 on the source's own texels; or ``cube``, a cube
-map (:mod:`.cubemap`), level k of side ``(dp.resolution / 2) >> k`` (equal texel solid angle at the
-poles of the paraboloids and at the face centres, 6 (R/2)^2 = 1.5 R^2 texels against the
-paraboloids' 2 R^2 of which the disks are 1.57 R^2). Level 0 (roughness 0) is the mirror: the
-source read at the texel's direction.
+of side ``max(dp.resolution >> k, specular.prefilter_min_size)`` per hemisphere (:func:`level_sides`: the
+engines' chains halve down to a smallest mip, 16 texels in the glTF extension's example and in
+Filament's default chain of 5 levels from 256; a larger minimum keeps many levels sharp, the technique's accurate end); or ``cube``, a cube map
+(:mod:`.cubemap`) of half those sides (equal texel solid angle at the poles of the paraboloids and at
+the face centres: 6 (R/2)^2 = 1.5 R^2 texels against the paraboloids' 2 R^2, of which their disks are
+1.57 R^2). Level 0 (roughness 0) is the mirror: the source read at the texel's direction (its own
+texels for a dual paraboloid of its side).
 
 References
 ----------

@@ -119,10 +119,10 @@ def test_cube_and_dual_paraboloid_stores_agree_within_their_resampling_error(equ
         assert diffs[1] < diffs[0] / 2.5, (r, diffs)
 
 
-#: The prefiltered technique with every knob at its accurate end: 65536 filtered samples per texel, 12 levels
-#: (linear: a roughness step of 1/11) none below 32 texels a side, and a 128 x 4096-sample LUT.
-ACCURATE_END = {"specular.method": "prefiltered", "specular.prefilter_samples": 65536, "dp.resolution": 128,
-                "specular.prefilter_levels": 12, "specular.prefilter_min_size": 32, "specular.lod_mapping": "linear",
+#: The prefiltered technique with every knob at its accurate end: 16384 filtered samples per texel, 12 levels
+#: (linear: a roughness step of 1/11) all at the full 128 texels a side, and a 128 x 4096-sample LUT.
+ACCURATE_END = {"specular.method": "prefiltered", "specular.prefilter_samples": 16384, "dp.resolution": 128,
+                "specular.prefilter_levels": 12, "specular.prefilter_min_size": 128, "specular.lod_mapping": "linear",
                 "lut.size": 128, "lut.samples": 4096}
 #: What the accurate end must reach: the mean over views of |relative luminance error| of the specular term.
 SPLIT_SUM_LIMIT_TOLERANCE = 0.015
@@ -134,8 +134,10 @@ def test_at_its_accurate_end_the_technique_converges_to_the_split_sum_limit(name
     """The specular term of the whole technique (prefilter, chain, lookup, LUT) against Karis' first sum without
     sampling error times the exact directional albedo (float64 quadratures), for a bright metal (F0 = 0.9) seen
     from 12 views (cos theta uniform in [0.1, 1]), per roughness the decor materials span. Roughness below 0.45
-    is left out: there the filtered-IS prefilter at 65536 samples still misses the brightest small lights by
-    2-3 % on average (its own estimate at R, without any storage, does too: the chain is not the limit)."""
+    is not asserted: with levels of 32 texels from 128 and 65536 samples, 0.35 was 2.2-4.9 % off on average on
+    interior, courtyard and studio, while the first sum alone at R (no storage) was 0.4-0.7 % off (2.5 % at 0.2
+    on studio): a chain sharp enough for such lobes needs more than 128 texels a side, beyond a test's minutes.
+    Minutes per map as it is: the chain is 393,216 texels x 16384 samples."""
     from realtime_model import pipeline as P
     from realtime_model._dr import opaque
     from realtime_model.settings import RealtimeSettings

@@ -40,7 +40,11 @@ def _row(stage: str, cases, costs: dict) -> str:
     p95 = pct(float(np.percentile(np.abs(err), 95))) if err.size else "–"
     cost = costs.get(stage) or {}
     per = " (once per settings)" if cost.get("per") == "settings" else ""
-    return (f"<tr><td class='l'>{STAGE_LABELS[stage]}</td><td>{ran} of {len(cases)}</td>"
+    label = STAGE_LABELS[stage]
+    if cost.get("method") == "prefiltered":  # the stage's per-pixel part is the chain's lookup, its per-frame part
+        label = "dual paraboloid + prefiltered chain"  # the prefilter too
+        per = f" (prefilter {num(cost.get('prefilter_ms'))})"
+    return (f"<tr><td class='l'>{label}</td><td>{ran} of {len(cases)}</td>"
             f"<td class='l'>{esc(steps)}</td><td>{mean}</td><td>{p95}</td>"
             f"<td>{num(cost.get('precompute_ms'))}{per}</td><td>{num(cost.get('shade_ms_per_mpx'))}</td></tr>")
 

@@ -10,8 +10,9 @@ COLOURS = {"fis_dp": "#1f77b4", "prefiltered": "#d62728", "tie": "#777777"}
 LABELS = {"fis_dp": "filtered IS per pixel (fis_dp)", "prefiltered": "prefiltered chain (prefiltered)"}
 
 
-def _plot(points) -> str:
-    """p95 error against frame cost, one line per technique (base64 PNG)."""
+def _plot(points, budget: float) -> str:
+    """p95 error against frame cost, one line per technique, and the common budget (base64 PNG)."""
+    from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     for t in LABELS:
         ps = sorted((p for p in points if p["settings"]["specular.method"] == t), key=lambda p: p["frame_ms"])
@@ -23,6 +24,10 @@ def _plot(points) -> str:
                 ax.annotate(str(n), (p["frame_ms"], 100 * p["p95_rel_error"]), fontsize=7,
                             textcoords="offset points", xytext=(3, 3))
     ax.set_xscale("log")
+    ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.axvline(budget, color="0.4", ls="--", lw=1, label=f"budget both reach, {budget:.0f} ms")
     ax.set_xlabel("frame ms (precompute per frame + forward pass of 1 Mpx)", fontsize=8)
     ax.set_ylabel("p95 |relative error| (%), all cases", fontsize=8)
     ax.tick_params(labelsize=7)
@@ -55,7 +60,7 @@ def techniques_section(data, ctx) -> str | None:
          + "), every other knob as the suite sets it. Cost, measured in this run: precompute per frame + forward "
          f"pass of 1 Mpx. At the budget both reach, <b>{budget:.0f} ms</b>, each technique's least p95 |relative "
          "error| over the row's cases (every env map and φ); a tie where the two are within twice the row's GT "
-         "relative standard error.</p>", img("techniques", _plot(t["points"])),
+         "relative standard error.</p>", img("techniques", _plot(t["points"], budget)),
          "<table><tr><th class='l'>material</th><th>θ</th><th>GT rel. s.e.</th>"
          + "".join(f"<th>{k}<br>p95</th><th>{k}<br>{esc(v['key'].split('.')[-1])}</th><th>{k}<br>pre + fwd ms</th>"
                    for k, v in lad.items())
