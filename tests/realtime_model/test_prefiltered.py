@@ -74,15 +74,15 @@ def test_levels_stay_at_least_the_min_side_and_the_cube_is_half_the_paraboloid()
 def test_more_prefilter_samples_bring_the_chain_to_its_levels_limit(equirect):
     """At a level's own roughness, the stored value converges as the prefilter's samples grow (the
     lookup adds no error there): the filtered-IS prefilter's error falls with N."""
-    from validation.reference.quadrature import exact_first_sum
+    from validation.reference.quadrature import exact_first_sums
     env = equirect("interior")
     src = dp.build(env, 128, supersample=4)
     R = _upper_dirs(12, 3)
+    want = exact_first_sums(env, R, 0.5, supersample=2)
     errs = []
     for n in (16, 256, 4096):
         chain = pf.prefilter(src, "dp", 3, "linear", n, min_side=128)
         got = _np(pf.lookup(chain, _vec(R), 0.5))
-        want = np.array([exact_first_sum(env, r, 0.5, supersample=2) for r in R])
         errs.append(float(np.mean(np.abs(got @ [0.2126, 0.7152, 0.0722] / (want @ [0.2126, 0.7152, 0.0722]) - 1))))
     assert errs[0] > errs[1] > errs[2] and errs[2] < 0.015, errs
 
