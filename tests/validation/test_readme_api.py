@@ -30,7 +30,7 @@ def test_the_suites_say_the_times_the_readme_says():
                      if ln.startswith("#"))
     nightly = " ".join(ln.lstrip("# ") for ln in (ROOT / "scenes/suites/nightly.toml").read_text().splitlines()
                        if ln.startswith("#"))
-    assert "about five and a half minutes on 2 cores the first time" in readme
-    assert "About five and a half minutes on 2 cores the first time" in quick and "a minute and a half" in quick
+    assert "about six minutes on 2 cores the first time" in readme
+    assert "About six minutes on 2 cores" in quick and "under two minutes after that" in quick
     assert "80 min on 2 cores when its GT has to be rendered" in readme
     assert "About 80 minutes on 2 cores when its GT has to be rendered" in nightly
