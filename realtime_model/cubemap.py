@@ -216,8 +216,4 @@ def lookup(cube: Cube, d, lod=0.0) -> Array3f:
     """Trilinear lookup of direction(s) ``d`` at (fractional) level ``lod``, clamped to the chain."""
     d = dr.normalize(Array3f(d))
     face, u, v = direction_to_face(d)
-    lod = dr.clip(Float(lod), 0.0, cube.levels - 1.0)
-    l0 = dr.floor(lod)
-    f = lod - l0
-    l1 = dr.minimum(l0 + 1.0, cube.levels - 1.0)
-    return dr.lerp(_bilinear(cube, face, u, v, l0), _bilinear(cube, face, u, v, l1), f)
+    return _envmap.mip_lerp(lambda level: _bilinear(cube, face, u, v, level), lod, cube.levels)

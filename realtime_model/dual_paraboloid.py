@@ -362,8 +362,4 @@ def lookup(dp: DualParaboloid, d, lod=0.0) -> Array3f:
     """Trilinear lookup of direction(s) ``d`` at (fractional) mip level ``lod``, clamped to the chain."""
     d = dr.normalize(Array3f(d))
     s, t, upper = direction_to_st(d)
-    lod = dr.clip(Float(lod), 0.0, dp.levels - 1.0)
-    l0 = dr.floor(lod)
-    f = lod - l0
-    l1 = dr.minimum(l0 + 1.0, dp.levels - 1.0)
-    return dr.lerp(_bilinear(dp, s, t, upper, l0), _bilinear(dp, s, t, upper, l1), f)
+    return _envmap.mip_lerp(lambda level: _bilinear(dp, s, t, upper, level), lod, dp.levels)

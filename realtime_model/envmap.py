@@ -156,6 +156,16 @@ def bilinear_gather(rgba, i00, i01, i10, i11, fx, fy) -> Array3f:
     return Array3f(q.x, q.y, q.z)
 
 
+def mip_lerp(tap, lod, levels: int):
+    """Trilinear filtering across a mip chain: ``tap(level)`` (a bilinear lookup at a whole level, Float) at the two
+    levels around ``lod``, clamped to ``[0, levels - 1]``, blended linearly (the one lod filter of the model's chains)."""
+    lod = dr.clip(Float(lod), 0.0, levels - 1.0)
+    l0 = dr.floor(lod)
+    f = lod - l0
+    l1 = dr.minimum(l0 + 1.0, levels - 1.0)
+    return dr.lerp(tap(l0), tap(l1), f)
+
+
 def bilinear_gather_channels(channels, i00, i01, i10, i11, fx, fy) -> Array3f:
     """:func:`bilinear_gather` on three flat channels, one scalar gather per channel and tap: the reference
     the packed lookup is tested against."""
