@@ -186,30 +186,12 @@ def texel_solid_angle(cube: Cube, d):
 
 def _bilinear(cube: Cube, face, u, v, level):
     level = UInt32(level)
-    n_i = dr.gather(UInt32, _sides_array(cube.sides), level)
+    n_i = dr.gather(UInt32, _envmap.uint_table(cube.sides), level)
     n = Float(n_i)
     side = n_i + 2
-    # bordered texel centres: column j at u = 2 (j - 1/2) / N - 1, so x = (u + 1) N / 2 + 1/2
-    x = dr.clip((u + 1.0) * 0.5 * n + 0.5, 0.0, n + 1.0)
-    y = dr.clip((v + 1.0) * 0.5 * n + 0.5, 0.0, n + 1.0)
-    x0f, y0f = dr.floor(x), dr.floor(y)
-    fx, fy = x - x0f, y - y0f
-    x0, y0 = UInt32(x0f), UInt32(y0f)
-    x1, y1 = dr.minimum(x0 + 1, side - 1), dr.minimum(y0 + 1, side - 1)
     base = dr.gather(UInt32, cube.offsets, level) + face * side * side
-    return _envmap.bilinear_gather(cube.rgba, base + y0 * side + x0, base + y0 * side + x1,
-                                   base + y1 * side + x0, base + y1 * side + x1, fx, fy)
-
-
-_SIDES: dict = {}
-
-
-def _sides_array(sides: tuple):
-    if sides not in _SIDES:
-        if len(_SIDES) > 64:
-            _SIDES.clear()
-        _SIDES[sides] = from_numpy(np.array(sides, np.uint32), UInt32)
-    return _SIDES[sides]
+    # bordered texel centres: column j at u = 2 (j - 1/2) / N - 1, so x = (u + 1) N / 2 + 1/2
+    return _envmap.grid_bilinear(cube.rgba, base, (u + 1.0) * 0.5 * n + 0.5, (v + 1.0) * 0.5 * n + 0.5, side)
 
 
 def lookup(cube: Cube, d, lod=0.0) -> Array3f:

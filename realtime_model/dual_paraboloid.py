@@ -331,31 +331,10 @@ def texel_solid_angle(dp: DualParaboloid, d):
 
 def _bilinear(dp: DualParaboloid, s, t, upper, level):
     level = UInt32(level)
-    res_i = UInt32(dp.resolution) >> level if dp.sides is None else dr.gather(UInt32, _sides_array(dp.sides), level)
+    res_i = UInt32(dp.resolution) >> level if dp.sides is None else dr.gather(UInt32, _envmap.uint_table(dp.sides), level)
     res = Float(res_i)
-    x = (s + 1.0) * 0.5 * res - 0.5
-    y = (t + 1.0) * 0.5 * res - 0.5
-    hi = res - 1.0
-    x = dr.clip(x, 0.0, hi)
-    y = dr.clip(y, 0.0, hi)
-    x0f, y0f = dr.floor(x), dr.floor(y)
-    fx, fy = x - x0f, y - y0f
-    x0, y0 = UInt32(x0f), UInt32(y0f)
-    x1 = dr.minimum(x0 + 1, res_i - 1)
-    y1 = dr.minimum(y0 + 1, res_i - 1)
     base = dr.gather(UInt32, dp.offsets, level) + dr.select(upper, 0, dp.hemi_size)
-    i00, i01 = base + y0 * res_i + x0, base + y0 * res_i + x1
-    i10, i11 = base + y1 * res_i + x0, base + y1 * res_i + x1
-    return _envmap.bilinear_gather(dp.rgba, i00, i01, i10, i11, fx, fy)
-
-
-def _sides_array(sides: tuple):
-    key = ("sides", sides)
-    if key not in _MIP_TABLES:
-        if len(_MIP_TABLES) > 64:
-            _MIP_TABLES.clear()
-        _MIP_TABLES[key] = from_numpy(np.array(sides, np.uint32), UInt32)
-    return _MIP_TABLES[key]
+    return _envmap.grid_bilinear(dp.rgba, base, (s + 1.0) * 0.5 * res - 0.5, (t + 1.0) * 0.5 * res - 0.5, res_i)
 
 
 def lookup(dp: DualParaboloid, d, lod=0.0) -> Array3f:

@@ -156,6 +156,31 @@ def bilinear_gather(rgba, i00, i01, i10, i11, fx, fy) -> Array3f:
     return Array3f(q.x, q.y, q.z)
 
 
+def grid_bilinear(rgba, base, x, y, side) -> Array3f:
+    """Bilinear lookup at continuous texel coordinates ``(x, y)`` (texel centres at integers) of the ``side x side``
+    row-major grid that starts at texel ``base`` of an RGBA-packed array, clamped to its edge texels (UInt32
+    ``base`` and ``side``, per lane: the dual paraboloid's and the cube's levels)."""
+    hi = Float(side) - 1.0
+    x, y = dr.clip(x, 0.0, hi), dr.clip(y, 0.0, hi)
+    x0f, y0f = dr.floor(x), dr.floor(y)
+    x0, y0 = UInt32(x0f), UInt32(y0f)
+    x1, y1 = dr.minimum(x0 + 1, side - 1), dr.minimum(y0 + 1, side - 1)
+    return bilinear_gather(rgba, base + y0 * side + x0, base + y0 * side + x1, base + y1 * side + x0,
+                           base + y1 * side + x1, x - x0f, y - y0f)
+
+
+_TABLES: dict = {}
+
+
+def uint_table(values: tuple):
+    """``values`` (a tuple of ints) as a UInt32 array, made once (the levels' sides a lookup gathers)."""
+    if values not in _TABLES:
+        if len(_TABLES) > 64:
+            _TABLES.clear()
+        _TABLES[values] = from_numpy(np.array(values, np.uint32), UInt32)
+    return _TABLES[values]
+
+
 def mip_lerp(tap, lod, levels: int):
     """Trilinear filtering across a mip chain: ``tap(level)`` (a bilinear lookup at a whole level, Float) at the two
     levels around ``lod``, clamped to ``[0, levels - 1]``, blended linearly (the one lod filter of the model's chains)."""

@@ -52,7 +52,7 @@ import numpy as np
 from . import cubemap as _cube
 from . import dual_paraboloid as _dp
 from . import split_sum as _ss
-from ._dr import Array3f, Float, UInt32, dr, from_numpy
+from ._dr import Array3f, Float, UInt32, dr, from_numpy, vec3_from_numpy
 from .settings import LOD_MAPPINGS, MAX_LANES, MAX_PREFILTER_LEVELS, STORAGES
 
 
@@ -141,11 +141,8 @@ def _directions(storage: str, sides: tuple, border: bool) -> tuple:
         d, lvl = dp_texel_directions(sides, border) if storage == "dp" else _cube.texel_directions(sides)
         d = d.astype(np.float32)
         dst = np.arange(len(d), dtype=np.uint32)
-
-        def vec(a):
-            return Array3f(*(from_numpy(np.ascontiguousarray(a[:, i])) for i in range(3)))
         z = lvl == 0
-        _DIRS[key] = (vec(d[z]), from_numpy(dst[z], UInt32), vec(d[~z]),
+        _DIRS[key] = (vec3_from_numpy(d[z]), from_numpy(dst[z], UInt32), vec3_from_numpy(d[~z]),
                       from_numpy(lvl[~z].astype(np.uint32), UInt32), from_numpy(dst[~z], UInt32), len(d))
     return _DIRS[key]
 
@@ -184,13 +181,17 @@ def prefilter(source: _dp.DualParaboloid, storage: str = "dp", levels: int = 5, 
     m = dr.width(lvl) if levels > 1 else 0
     step = max(1, MAX_LANES // int(n_samples))  # texels per kernel: its lanes (texels x samples) stay below drjit's limit
     for a in range(0, m, step):
-        sel = dr.arange(UInt32, a, min(m, a + step))
-        L = _ss.prefiltered_radiance(source, dr.gather(Array3f, d, sel), dr.gather(Float, rough_f, dr.gather(UInt32, lvl, sel)),
-                                     n_samples, lod_bias, sequence, lod_formula)
+        if m > step:  # a slice of the texels per kernel; one kernel reads the arrays as they are
+            sel = dr.arange(UInt32, a, min(m, a + step))
+            d_k, lvl_k, dst_k = dr.gather(Array3f, d, sel), dr.gather(UInt32, lvl, sel), dr.gather(UInt32, dst, sel)
+        else:
+            d_k, lvl_k, dst_k = d, lvl, dst
+        L = _ss.prefiltered_radiance(source, d_k, dr.gather(Float, rough_f, lvl_k), n_samples, lod_bias, sequence,
+                                     lod_formula)
         for c in range(3):
-            dr.scatter(flat, L[c], dr.gather(UInt32, dst, sel) * 4 + c)
+            dr.scatter(flat, L[c], dst_k * 4 + c)
         dr.eval(flat)
-    dr.eval(flat)
+    dr.eval(flat)  # level 0's scatter, when no other level follows
     if storage == "dp":
         counts = [r * r for r in sides]
         offsets = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.uint32)

@@ -5,12 +5,11 @@ import numpy as np
 import pytest
 
 from realtime_model import cubemap as cm
-from realtime_model._dr import Array3f, Float, dr, from_numpy
+from realtime_model._dr import Float, dr, from_numpy, vec3_from_numpy
 
 
 def _vec(d):
-    d = np.asarray(d, np.float32)
-    return Array3f(*(from_numpy(np.ascontiguousarray(d[:, i])) for i in range(3)))
+    return vec3_from_numpy(np.asarray(d, np.float32))
 
 
 def _np(v):

@@ -5,12 +5,11 @@ import pytest
 from realtime_model import dual_paraboloid as dp
 from realtime_model import prefiltered as pf
 from realtime_model import split_sum as ss
-from realtime_model._dr import Array3f, from_numpy
+from realtime_model._dr import vec3_from_numpy
 
 
 def _vec(d):
-    d = np.asarray(d, np.float32)
-    return Array3f(*(from_numpy(np.ascontiguousarray(d[:, i])) for i in range(3)))
+    return vec3_from_numpy(np.asarray(d, np.float32))
 
 
 def _np(v):

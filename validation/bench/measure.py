@@ -290,6 +290,7 @@ def technique_costs(rgb: np.ndarray, settings, repeats: int, forward: bool = Fal
     env = _envmap.Equirect.from_array(rgb)
     lut = np.zeros((2, 2, 2), np.float32)
     mat = _pipe.Material("bench", (0.45, 0.30, 0.18), 0.45, 0.0)
+    shade_lut = _pipe.build_lut(settings)  # the techniques share it (no specular.* knob changes it)
     out = {}
     for name, over in TECHNIQUES.items():
         st = settings.with_overrides(over)
@@ -298,7 +299,7 @@ def technique_costs(rgb: np.ndarray, settings, repeats: int, forward: bool = Fal
             pre = _pipe.precompute(env, st, lut=lut)
             _sync(pre.dp.rgba, *([pre.prefiltered.texture.rgba] if pre.prefiltered is not None else []))
         row = {"total": _time(total, repeats)}
-        pre = _pipe.precompute(env, st, lut=_pipe.build_lut(st))
+        pre = _pipe.precompute(env, st, lut=shade_lut)
         if pre.prefiltered is not None:
             row["prefilter"] = _time(lambda: _sync(_pipe.prefilter(pre.dp, st).texture.rgba), repeats)
             row["texels"] = pre.prefiltered.texels
