@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ._dr import Array3f, dr
+from ._dr import Array3f, dr, opaque
 from .microfacet import brdf
 
 
@@ -44,15 +44,22 @@ class SpotLight:
 
 
 def spot_falloff(cos_theta, cutoff_deg: float, beam_deg: float):
-    """Mitsuba's spot falloff, linear in the angle between beam width and cutoff."""
+    """Mitsuba's spot falloff, linear in the angle between beam width and cutoff.
+
+    The angles (and their difference, taken in double precision) enter the kernel as opaque inputs: one
+    compiled kernel serves every spot light."""
     theta = dr.safe_acos(cos_theta)
     tc, tb = math.radians(cutoff_deg), math.radians(beam_deg)
-    ramp = (tc - theta) / (tc - tb)
+    span = tc - tb
+    tc, tb, span = opaque(tc), opaque(tb), opaque(span)
+    ramp = (tc - theta) / span
     return dr.select(theta <= tb, 1.0, dr.select(theta < tc, ramp, 0.0))
 
 
 def _vec(v) -> Array3f:
-    return Array3f(*[float(x) for x in v])
+    """A light's position, target or intensity as an opaque kernel input (:func:`realtime_model._dr.opaque`):
+    the kernel of a light's shading is the same for every light of its type."""
+    return opaque(tuple(float(x) for x in v))
 
 
 def radiance_from_light(light, p, wo, base_color, roughness, metallic, n=None, specular_lobe=True) -> Array3f:

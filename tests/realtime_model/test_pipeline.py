@@ -98,3 +98,21 @@ def test_the_prefiltered_technique_shades_like_the_filtered_one_under_smooth_lig
     assert np.allclose(out["prefiltered"], out["fis_dp"], rtol=0.025)
     with pytest.raises(ValueError, match="no prefiltered chain"):
         P.first_sum(dataclasses.replace(pre, prefiltered=None), opaque([0.0, 0.0, 1.0]), 0.5)
+
+
+def test_one_kernel_serves_every_spot_light(pre):
+    """A light's position, target, intensity and angles are opaque kernel inputs: shading under a second spot
+    light (moved, aimed elsewhere, another colour and cone) traces the kernels the first one traced."""
+    from realtime_model._dr import opaque
+
+    def hashes(light):
+        dr.kernel_history_clear()
+        with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+            m = P.Material("m", (0.5, 0.4, 0.3), 0.4, 0.0)
+            t = P.shade_plane_terms(pre, m, opaque(P.view_direction(40.0, 10.0)), (light,))
+            dr.eval(t["lights"])
+            return {h["hash"] for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT}
+
+    first = hashes(SpotLight((0.4, -0.3, 0.6), (0.0, 0.0, 0.0), (6.0, 5.5, 4.5), 25.0, 18.0))
+    later = hashes(SpotLight((-0.2, 0.5, 0.3), (0.1, 0.0, 0.0), (1.0, 2.0, 3.0), 40.0, None))
+    assert first and later <= first, (first, later)

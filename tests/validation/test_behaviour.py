@@ -28,7 +28,12 @@ values moved by at most 2.4e-16 relative, their marginal errors by 1.4e-13); and
 to one thread, so that its dot products are summed in one order on every machine (the display exposure
 and the values derived from it moved by at most 3e-13 relative); and when RH01's matrix constants took
 their full precision instead of the six printed digits (the real-time values moved by at most 7.9e-7
-relative, the GT and exact values not). The suite pins ``dp.supersample = 4``,
+relative, the GT and exact values not); and when the GT's ``decor_ggx`` took its roughness and metallic, and
+the model's punctual lights their position, target, intensity and cone, as opaque kernel inputs, and each GT
+world was rendered alone (its Mitsuba kernel no longer holds the other loaded world's BSDF): the
+roughness is squared in float32 in the GT as in the model, and the GT values moved by at most 7e-7
+relative (their standard errors are 1e-3 and more), everything derived from them by as much, the
+footprint's light bias by 1.2e-3 of its own small value. The suite pins ``dp.supersample = 4``,
 the default when these values were written, so that they stand.
 """
 import json

@@ -9,12 +9,16 @@ the GT (:func:`validation.cases.ladder.exact_reference`, :mod:`validation.analys
 the lights do across the GT's footprint (:meth:`AngleCases.footprint`), the physical counterpart
 (:mod:`validation.gt.physical`) and the approximation ladder (:mod:`validation.cases.ladder`). It
 holds what is computed once per env map: the precomputation, the exact irradiance, the Monte Carlo
-sampler, the display exposure and the env map's record.
+sampler, the display exposure and the env map's record. A run that says which cases it will score
+(:meth:`AngleCases.plan`) has their GT rendered world by world, a group of cases (one map, one
+material) at a time: the model's renders, then its physical counterpart's, each world loaded once and
+alone (:func:`validation.gt.scene.render_world_major`).
 """
 from __future__ import annotations
 
 import base64
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -29,7 +33,9 @@ from ..analysis.ladder import marginal
 from ..analysis.scoring import Z_RESOLVED, display_record, error_record
 from ..config import Case, Suite
 from ..gt import physical as _phys
-from ..gt.scene import PATCH_HALF_SIZE, AngleRender, case_seed, decor_bsdf_dict, render_cached
+from ..gt.cache import plain
+from ..gt.scene import (PATCH_HALF_SIZE, AngleRender, case_seed, decor_bsdf_dict, render_cached,
+                        render_world_major)
 from ..records.angle import CaseRecord, EnvmapRecord, GTRecord, MaterialParams
 from ..reference.fresnel import grazing_fresnel_table, model_error_causes
 from ..reference.lights import footprint_light_stats
@@ -56,6 +62,11 @@ def gt_request(suite: Suite, case: Case, seed: int, spp: int | None = None, bsdf
     return AngleRender(str(env.file), env.rotation_deg, bsdf,
                        case.theta_deg, case.phi_deg, int(spp or suite.spp), suite.gt_pixels, int(seed),
                        tuple(env.lights), env.clamp_bad_pixels, env.ldr)
+
+
+def _request_id(req: AngleRender) -> str:
+    """What identifies a render (its cache document, as text)."""
+    return json.dumps(plain(req.key_doc()), sort_keys=True)
 
 
 def display_exposure_of(env, exposure_ev: float) -> float:
@@ -100,6 +111,40 @@ class AngleCases:
         self._exact_E: dict = {}
         self._display_k: dict = {}
         self._samplers: dict = {}
+        self._group_of: dict = {}   # case key -> its group's cases (:meth:`plan`), until the group is rendered
+        self._rendered: dict = {}   # a planned render's request -> (GTRecord, cached), until its case takes it
+
+    def plan(self, cases) -> None:
+        """The cases about to be scored: when the first case of a group (one map, one material) is scored,
+        the GT of the group's cases is rendered world by world (module docstring)."""
+        groups: dict = {}
+        for c in cases:
+            groups.setdefault((c.envmap.name, c.material.name), []).append(c)
+        self._group_of = {c.key: g for g in groups.values() for c in g}
+
+    def _requests(self, case: Case) -> list:
+        """The GT renders a case needs: the model's, and its physical counterpart's if it has one."""
+        m = case.material
+        seed = case_seed(*self.suite.seed_key(*case.key))
+        reqs = [gt_request(self.suite, case, seed)]
+        spec = self.suite.physical_spec(m.name)
+        if spec is not None:
+            reqs.append(gt_request(self.suite, case, seed, bsdf=_phys.bsdf_dict(spec, m.base_color, m.roughness,
+                                                                              m.metallic)))
+        return reqs
+
+    def _gt(self, case: Case, req: AngleRender):
+        """``(GTRecord, cached)`` of ``req``, a render of ``case``: its group's, rendered world by world on the
+        group's first case if the case was planned, else rendered (or read from the cache) here."""
+        group = self._group_of.get(case.key)
+        if group is not None:
+            reqs = [r for c in group for r in self._requests(c)]
+            for c in group:
+                self._group_of.pop(c.key, None)
+            for r, got in zip(reqs, render_world_major(self.gt_cache, reqs)):
+                self._rendered[_request_id(r)] = got
+        got = self._rendered.pop(_request_id(req), None)
+        return got if got is not None else render_cached(self.gt_cache, req)
 
     @property
     def with_ldr(self) -> bool:
@@ -143,7 +188,7 @@ class AngleCases:
         pre = self.ensure_env(env)
         s = self.suite.settings
         seed = case_seed(*self.suite.seed_key(*case.key))
-        gt, cached = render_cached(self.gt_cache, gt_request(self.suite, case, seed))
+        gt, cached = self._gt(case, gt_request(self.suite, case, seed))
         rt = self.harness.shade(pre, m, case.theta_deg, case.phi_deg, env.lights)
         err = error_record(rt.rgb, gt.rgb, gt.stderr_luminance)
         err["display"] = display_record(rt.rgb, gt.rgb, err["gt_rel_stderr"], self.display_exposure(env),
@@ -214,7 +259,7 @@ class AngleCases:
         """
         m = case.material
         bsdf = _phys.bsdf_dict(spec, m.base_color, m.roughness, m.metallic)
-        g, cached = render_cached(self.gt_cache, gt_request(self.suite, case, seed, bsdf=bsdf))
+        g, cached = self._gt(case, gt_request(self.suite, case, seed, bsdf=bsdf))
         y = g.luminance
         se = float(np.hypot(gt.stderr_luminance, g.stderr_luminance))
         rec = {"bsdf": bsdf["type"], "spec": dataclasses.asdict(spec),

@@ -98,16 +98,21 @@ class DecorGGX(mi.BSDF):
             raise ValueError("decor_ggx: roughness must lie in [0, 1]")
         if self.metallic is not None and not 0.0 <= self.metallic <= 1.0:
             raise ValueError("decor_ggx: metallic must lie in [0, 1]")
+        # a scalar enters the kernels as an opaque input, not a literal: one compiled kernel serves every material
+        self._roughness = None if self.roughness is None else dr.opaque(mi.Float, self.roughness)
+        self._metallic = None if self.metallic is None else dr.opaque(mi.Float, self.metallic)
+        #: a scalar metallic of 1 is a pure metal: its kernel samples the specular lobe only
+        self.pure_metal = self.metallic is not None and self.metallic >= 1.0
         self.m_components = [mi.BSDFFlags.DiffuseReflection | mi.BSDFFlags.FrontSide,
                              mi.BSDFFlags.GlossyReflection | mi.BSDFFlags.FrontSide]
         self.m_flags = self.m_components[0] | self.m_components[1]
 
     # -- helpers -----------------------------------------------------------
     def _params(self, si, active):
-        """(base colour, roughness, metallic, frame or None) at ``si``; scalars stay Python floats."""
+        """(base colour, roughness, metallic, frame or None) at ``si``; scalars as opaque ``Float`` inputs."""
         c = self.base_color.eval(si, active)
-        r = self.roughness if self.roughness_tex is None else self.roughness_tex.eval_1(si, active)
-        m = self.metallic if self.metallic_tex is None else self.metallic_tex.eval_1(si, active)
+        r = self._roughness if self.roughness_tex is None else self.roughness_tex.eval_1(si, active)
+        m = self._metallic if self.metallic_tex is None else self.metallic_tex.eval_1(si, active)
         frame = None if self.normal_map is None else perturbed_frame(self.normal_map.eval(si, active))
         return c, r, m, frame
 
@@ -115,14 +120,14 @@ class DecorGGX(mi.BSDF):
         F0 = _mf.base_color_to_F0(c, m)
         w_s = luminance(_mf.F_Schlick(cos_v, F0))
         w_d = (1.0 - m) * luminance(c)
-        if isinstance(m, float) and m >= 1.0:
+        if self.pure_metal:
             return dr.full(mi.Float, 1.0, dr.width(cos_v))
         p = dr.clip(w_s / dr.maximum(w_s + w_d, 1e-12), 0.05, 0.95)
-        return p if isinstance(m, float) else dr.select(m >= 1.0, 1.0, p)
+        return dr.select(m >= 1.0, 1.0, p)
 
     def _pdf(self, c, r, m, wi, wo):
         """Mixture pdf of light direction ``wo`` given viewer direction ``wi`` (Mitsuba naming, shading frame)."""
-        alpha = _mf.roughness_to_alpha(r) if not isinstance(r, float) else max(r * r, _mf.ALPHA_MIN)
+        alpha = _mf.roughness_to_alpha(r)
         p_s = self._spec_prob(c, wi.z, m)
         h = dr.normalize(wi + wo)
         pdf_s = _is.pdf_vndf_l(wi, h, alpha)
@@ -145,7 +150,7 @@ class DecorGGX(mi.BSDF):
     def sample(self, ctx, si, sample1, sample2, active=True):
         c, r, m, frame = self._params(si, active)
         wi = si.wi if frame is None else _to(frame, si.wi)
-        alpha = _mf.roughness_to_alpha(r) if not isinstance(r, float) else max(r * r, _mf.ALPHA_MIN)
+        alpha = _mf.roughness_to_alpha(r)
         p_s = self._spec_prob(c, wi.z, m)
         choose_spec = sample1 < p_s
         h = _is.sample_vndf(wi, sample2.x, sample2.y, alpha, vec_type=mi.Vector3f)

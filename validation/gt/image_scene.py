@@ -35,7 +35,7 @@ from .cache import through
 from .scene import envmap_dict, light_dict
 from .sensors import sensor_dict
 from . import passes
-from .plugins import load
+from .plugins import load, load_scene
 from .variant import mi
 
 #: The textures of the model's ``decor_ggx`` (``alpha`` is there for the physical counterpart).
@@ -136,7 +136,7 @@ def render_gt(r: ImageRender) -> dict:
     """GT image ``gt`` (H, W, 3) and the per-pixel standard error of its luminance ``gt_stderr`` (H, W)."""
     tex = texture_dicts(r.decor, r.screen.size)
     bsdf = physical_bsdf_dict(tex, r.conductor, float(r.decor.metallic.max())) if r.physical else None
-    scene = load(scene_dict(r, {"type": "moment", "nested": {"type": "direct"}}, tex, bsdf))
+    scene = load_scene(scene_dict(r, {"type": "moment", "nested": {"type": "direct"}}, tex, bsdf))
     img = np.asarray(passes.render(scene, r.spp, r.seed), np.float64)
     m1, m2 = img[..., 4], img[..., 7]  # nested.Y and m2_nested.Y (XYZ; Y is Rec.709 luminance)
     var = np.maximum(m2 - m1 * m1, 0.0) / max(int(r.spp) - 1, 1)
@@ -151,6 +151,6 @@ def render_gt_cached(cache, r: ImageRender):
 def render_rt(r: ImageRender, pre) -> np.ndarray:
     """The real-time shader's image, through the same sensor, film and samples as :func:`render_gt`."""
     tex = texture_dicts(r.decor, r.screen.size)
-    scene = load(scene_dict(r, {"type": "decor_rt"}, tex))
+    scene = load_scene(scene_dict(r, {"type": "decor_rt"}, tex))
     scene.integrator().attach(pre, {k: load(tex[k]) for k in MODEL_TEXTURES}, r.lights)
     return np.asarray(passes.render(scene, r.spp, r.seed), np.float64)[..., :3]

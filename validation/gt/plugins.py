@@ -3,6 +3,8 @@
 :func:`load` registers them (once) before it builds any scene or plugin, so that nothing depends on the
 order of imports.
 """
+import gc
+
 from . import decor_ggx, decor_rt
 from .variant import mi
 
@@ -25,3 +27,16 @@ def load(scene: dict):
     the scenes are a handful of plugins, so nothing is lost."""
     register()
     return mi.load_dict(scene, parallel=False)
+
+
+def load_scene(scene: dict):
+    """:func:`load` of a whole scene, once the scenes no longer referenced are freed.
+
+    Every live Mitsuba object is in drjit's registry, and a kernel names the registry IDs of the objects it
+    calls. A scene of decorval's Python plugins is freed by the garbage collector, not when its last
+    reference goes (the plugin and its Python half refer to each other), so without a collection first the
+    new scene's objects take new IDs, and kernels of the same structure are traced and compiled again (one
+    per view of an image case, or per material), none of them found in drjit's disk cache by the next run.
+    """
+    gc.collect()
+    return load(scene)

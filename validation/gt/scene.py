@@ -50,7 +50,7 @@ from ..io.files import file_digest
 from ..records.angle import GTRecord
 from .cache import plain, through
 from . import passes
-from .plugins import load
+from .plugins import load, load_scene
 from .variant import mi
 
 #: Film side of a GT render, in pixels: P = GT_PIXELS**2 independent estimates.
@@ -177,14 +177,19 @@ def scene_dict(emitter: dict, bsdf: dict, theta_deg: float, phi_deg: float, spp:
     return {**world_dict(emitter, bsdf, lights), "sensor": sensor_dict(theta_deg, phi_deg, spp, pixels, seed)}
 
 
-#: Loaded scenes kept for reuse (env map x BSDF x lights; a few, as a suite's physical counterpart renders
-#: alternate with the model's): between the views of a material only the camera changes.
-WORLD_CACHE_SIZE = 4
+#: Loaded scenes kept for reuse (env map x BSDF x lights): between the views of a material only the camera
+#: changes. One at a time: every Mitsuba object alive is in the virtual calls of every kernel traced while it
+#: lives, so a second live world puts its BSDF into the first one's kernels, and makes their hashes depend
+#: on what else is loaded (a kernel compiled per material, and none found again in drjit's disk cache).
+#: Alone, a world's kernel is its structure's: one serves every material of a BSDF type under every map
+#: (:func:`render_world_major` orders renders so).
+WORLD_CACHE_SIZE = 1
 _WORLDS: dict = {}
 
 
 def clear_worlds() -> None:
-    """Forget the loaded worlds (a run starts with none, so nothing carries over between runs of a process)."""
+    """Forget the loaded worlds (a run starts with none, so nothing carries over between runs of a process;
+    the image cases start with none, so that their kernels hold their own scenes only)."""
     _WORLDS.clear()
 
 
@@ -196,11 +201,11 @@ def loaded_world(emitter: dict, bsdf: dict, lights=(), key=None):
     (``mi.render(scene, sensor=...)``) is the same to the bit as one of the whole scene
     (``tests/validation/gt/test_scene.py``)."""
     if key is None:
-        return load(world_dict(emitter, bsdf, lights))
+        return load_scene(world_dict(emitter, bsdf, lights))
     if key not in _WORLDS:
         while len(_WORLDS) >= WORLD_CACHE_SIZE:
             _WORLDS.pop(next(iter(_WORLDS)))
-        _WORLDS[key] = load(world_dict(emitter, bsdf, lights))
+        _WORLDS[key] = load_scene(world_dict(emitter, bsdf, lights))
     else:
         _WORLDS[key] = _WORLDS.pop(key)  # most recently used last
     return _WORLDS[key]
@@ -278,3 +283,19 @@ class AngleRender:
 def render_cached(cache, req: AngleRender):
     """``req`` rendered through the GT cache ``cache`` (None: always render); ``(GTRecord, cached)``."""
     return through(cache, req.key_doc(), req.render, GTRecord)
+
+
+def render_world_major(cache, requests) -> list:
+    """``[render_cached(cache, r) for r in requests]``, rendered world by world: the requests of one world
+    (:meth:`AngleRender.world_key`) one after the other, in the order their worlds first appear, so that each
+    world is loaded once and alone (:data:`WORLD_CACHE_SIZE`). Each result is what a render on its own gives,
+    to the bit: a world's renders depend on their camera and seed only."""
+    requests = list(requests)
+    order = {}
+    for i, r in enumerate(requests):
+        order.setdefault(r.world_key(), []).append(i)
+    out = [None] * len(requests)
+    for indices in order.values():
+        for i in indices:
+            out[i] = render_cached(cache, requests[i])
+    return out

@@ -242,6 +242,7 @@ class SuiteRunner:
         rewrite_jsonl(self.journal_path, [done[c.key] for c in cases if c.key in done])
         if self.cluster is not None:
             return self._angle_cases_on_cluster(cases, done, t_start)
+        self.angle.plan([c for c in cases if c.key not in done])
         last_write = time.perf_counter()
         ready = set()
         for i, case in enumerate(cases):

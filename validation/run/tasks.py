@@ -36,6 +36,8 @@ def image_record(angle: AngleCases, case, spec, out_dir) -> dict:
     images written under ``out_dir``: what a serial run and a worker both compute."""
     from realtime_model.off_axis import Screen
     from ..cases.image import image_seed, run_image_case
+    from ..gt.scene import clear_worlds
+    clear_worlds()  # an angle case's world left loaded would be in this case's kernels (validation.gt.scene)
     suite, env = angle.suite, case.envmap
     im = suite.images
     cond = spec.physical_conductor

@@ -106,4 +106,34 @@ def test_a_reused_world_renders_every_view_as_a_fresh_scene_does(envmap_path):
             whole = passes.render(load(G.scene_dict(em, bsdf, theta, phi, 64, 8, seed, lights)), 64, seed)
             reused = G.render_case(em, bsdf, theta, phi, 64, 8, seed, lights, world_key=key)
             assert np.array_equal(G.reduce_image(whole)[0], reused.rgb)
-    assert ("test-world", 0) in G._WORLDS and len(G._WORLDS) <= G.WORLD_CACHE_SIZE
+    assert list(G._WORLDS) == [("test-world", 1)]  # one world at a time: the last one
+
+
+def test_one_kernel_serves_every_material_of_a_bsdf_type_under_every_map(envmap_path):
+    """Rendered world by world (:func:`render_world_major`), a world's kernel is its structure's: other
+    decor_ggx materials (colour, roughness, a metallic below 1) under another map trace the kernels the first
+    world traced, and each result is the same to the bit as the request rendered on its own. A second world
+    left loaded would be in every kernel (the reason one is kept)."""
+    import drjit as dr
+    reqs = [G.AngleRender(str(envmap_path(n)), 0.0, G.decor_bsdf_dict(c, r, m), th, 0.0, 32, 8, seed)
+            for n in ("courtyard", "interior") for c, r, m in (((0.5, 0.4, 0.3), 0.3, 0.2), ((0.1, 0.2, 0.3), 0.8, 0.0))
+            for th, seed in ((30.0, 1), (80.0, 2))]
+
+    def hashes(rs):
+        dr.kernel_history_clear()
+        with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+            got = G.render_world_major(None, rs)
+            return got, {h["hash"] for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT}
+
+    G.clear_worlds()
+    first, h_first = hashes(reqs[:2])
+    rest, h_rest = hashes(reqs[2:])
+    assert h_first and h_rest <= h_first, (h_first, h_rest)
+    assert len(G._WORLDS) == 1
+    G.clear_worlds()
+    for r, (rec, cached) in zip(reqs, first + rest):
+        assert not cached and np.array_equal(G.render_cached(None, r)[0].rgb, rec.rgb)
+    keep = G.loaded_world(G.envmap_dict(str(envmap_path("studio"))), G.decor_bsdf_dict((0.9, 0.9, 0.9), 0.5, 0.0))
+    _, h_two = hashes(reqs[2:3])  # with a second world alive: another kernel
+    assert not h_two <= h_first
+    del keep
