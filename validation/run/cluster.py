@@ -163,24 +163,28 @@ def submit(cluster: Cluster, kind: str, suite, indices: list, gt_cache, signatur
     """Send :mod:`.tasks`' work for the suite's angle cases (``kind`` ``"angle"``) or image cases (``"image"``)
     ``indices`` to the workers; their futures, for :func:`collect`."""
     from distributed.comm.core import CommClosedError
-    from .tasks import angle_record, image_task
+    from .tasks import angle_chunks, angle_records, image_task
     if not indices:
         return []
     client = cluster.client
     root = None if gt_cache is None else str(gt_cache.root)
-    task, extra = (angle_record, ()) if kind == "angle" else (image_task, (str(out_dir),))
+    # an angle task takes a chunk of cases (one map and material: its GT worlds loaded once), an image task one
+    task, extra, work = ((angle_records, (), angle_chunks(suite, indices)) if kind == "angle"
+                         else (image_task, (str(out_dir),), indices))
     try:
         shipped = client.scatter(suite, broadcast=True, hash=False)
-        return [client.submit(task, shipped, i, root, signature, *extra, key=f"decorval-{kind}-{signature[:16]}-{i}",
-                              retries=0) for i in indices]
+        return [client.submit(task, shipped, w, root, signature, *extra,
+                              key=f"decorval-{kind}-{signature[:16]}-{w[0] if isinstance(w, list) else w}",
+                              retries=0) for w in work]
     except (CommClosedError, OSError, TimeoutError, CancelledError) as exc:
         raise _lost(cluster, exc) from None
 
 
 def collect(cluster: Cluster, futures: list):
-    """Yield each of :func:`submit`'s results, ``(index, record, cache, kernels)``, as its worker finishes it (a
-    worker that dies has its tasks rerun by the scheduler; a case that kills workers
-    ``distributed.scheduler.allowed-failures`` times in turn is an error)."""
+    """Yield each case of :func:`submit`'s results, ``(index, record, cache, kernels)``, as its worker finishes
+    its task (a worker that dies has its tasks rerun by the scheduler; a task that kills workers
+    ``distributed.scheduler.allowed-failures`` times in turn is an error). A task's cache counts and kernels
+    come with its first case; its other cases have none (``(0, 0, 0)`` and None)."""
     from distributed import as_completed
     from distributed.comm.core import CommClosedError
     from distributed.scheduler import KilledWorker
@@ -191,10 +195,11 @@ def collect(cluster: Cluster, futures: list):
             if future.status == "error":
                 error = future.exception()
                 if isinstance(error, KilledWorker):
-                    raise ClusterLost(f"a case killed its Dask worker in every try ({error}); see the workers' logs")
+                    raise ClusterLost(f"a task killed its Dask worker in every try ({error}); see the workers' logs")
                 raise error  # the case's own error, as a serial run raises it
-            result = future.result()
+            records, cache, kernels = future.result()
             future.release()
-            yield result
+            for k, (index, record) in enumerate(records):
+                yield (index, record, cache, kernels) if k == 0 else (index, record, (0, 0, 0), None)
     except (CommClosedError, OSError, TimeoutError, CancelledError) as exc:
         raise _lost(cluster, exc) from None

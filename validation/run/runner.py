@@ -264,7 +264,7 @@ class SuiteRunner:
             _progress.case_line(self.progress, i + 1, len(cases), record, time.perf_counter() - t_start)
 
     def _angle_cases_on_cluster(self, cases: list, done: dict, t_start: float) -> None:
-        """:meth:`run_angle_cases` on the cluster's workers (:func:`validation.run.tasks.angle_record`): each
+        """:meth:`run_angle_cases` on the cluster's workers (:func:`validation.run.tasks.angle_records`): each
         record goes to the journal as it comes back; ``cases`` are in the suite's order at the end."""
         for env in {c.envmap.name: c.envmap for c in cases}.values():
             # the maps' resampling operators, built once here (and stored), not once per worker
@@ -295,7 +295,8 @@ class SuiteRunner:
             if self.gt_cache is not None:
                 c = self.gt_cache
                 c.hits, c.misses, c.damaged = (a + b for a, b in zip((c.hits, c.misses, c.damaged), cache))
-            self.kernels.merge(kernels)
+            if kernels is not None:
+                self.kernels.merge(kernels)
             if kind == "image" or time.perf_counter() - last_write > RESULTS_WRITE_INTERVAL:
                 write_json(self.results_path, self.data)
                 last_write = time.perf_counter()

@@ -52,18 +52,41 @@ def _cache_counts(angle: AngleCases) -> tuple:
     return (0, 0, 0) if c is None else (c.hits, c.misses, c.damaged)
 
 
-def angle_record(suite, index: int, cache_root, signature: str):
-    """``(index, record, cache (hits, misses, damaged), kernels)`` of the suite's angle case ``index``."""
+#: The most angle cases of one task: a task renders its cases' GT world by world (:meth:`AngleCases.plan`),
+#: two world loads (the model's and its physical counterpart's) per task instead of two per case, each after a
+#: garbage collection that takes tens of milliseconds in a worker's heap.
+CHUNK_CASES = 10
+
+
+def angle_chunks(suite, indices) -> list:
+    """``indices`` of the suite's angle cases as the tasks take them: consecutive cases of one map and one
+    material, at most :data:`CHUNK_CASES` a task."""
+    cases = suite.cases()
+    chunks: list = []
+    for i in indices:
+        group = (cases[i].envmap.name, cases[i].material.name)
+        if chunks and chunks[-1][0] == group and len(chunks[-1][1]) < CHUNK_CASES:
+            chunks[-1][1].append(i)
+        else:
+            chunks.append((group, [i]))
+    return [c for _, c in chunks]
+
+
+def angle_records(suite, indices: list, cache_root, signature: str):
+    """``([(index, record)], cache (hits, misses, damaged), kernels)`` of the suite's angle cases ``indices``
+    (one of :func:`angle_chunks`), their GT rendered world by world as a serial run renders it."""
     angle = _angle_cases(suite, cache_root, signature)
     before = _cache_counts(angle)
+    cases = [_STATE["suite_cases"][i] for i in indices]
     with KernelCounter() as kc:
-        record = angle.record(_STATE["suite_cases"][index])
+        angle.plan(cases)
+        records = [(i, angle.record(c)) for i, c in zip(indices, cases)]
     after = _cache_counts(angle)
-    return index, record, tuple(b - a for a, b in zip(before, after)), kc.export()
+    return records, tuple(b - a for a, b in zip(before, after)), kc.export()
 
 
 def image_task(suite, index: int, cache_root, signature: str, out_dir: str):
-    """``(index, record, cache (hits, misses, damaged), kernels)`` of the suite's image case ``index``."""
+    """``([(index, record)], cache (hits, misses, damaged), kernels)`` of the suite's image case ``index``."""
     from ..cases.image import suite_image_cases
     angle = _angle_cases(suite, cache_root, signature)
     if "image_cases" not in _STATE:
@@ -73,4 +96,4 @@ def image_task(suite, index: int, cache_root, signature: str, out_dir: str):
     with KernelCounter() as kc:
         record = image_record(angle, case, spec, out_dir)
     after = _cache_counts(angle)
-    return index, record, tuple(b - a for a, b in zip(before, after)), kc.export()
+    return [(index, record)], tuple(b - a for a, b in zip(before, after)), kc.export()
