@@ -1,8 +1,9 @@
-"""The units of work a Dask worker computes (:mod:`.cluster`): plain data in, a case's JSON record out.
+"""The units of work a Dask worker computes (:mod:`.cluster`): plain data in, cases' JSON records out.
 
-A task gets the parsed suite (a frozen dataclass: it pickles), the index of its case in
-``suite.cases()`` (or in :func:`validation.cases.image.suite_image_cases`), the GT cache's folder and
-the run's signature; an image case writes its images into the run's folder, a path every worker sees.
+A task gets the parsed suite (a frozen dataclass: it pickles), the indices of its cases in
+``suite.cases()`` (a chunk of one map and one material, :func:`angle_chunks`) or of its image case in
+:func:`validation.cases.image.suite_image_cases`, the GT cache's folder and the run's signature; an
+image case writes its images into the run's folder, a path every worker sees.
 Each worker process keeps one :class:`~validation.cases.angle.AngleCases` per signature, so the precomputation of
 an env map, its exact irradiance and its Monte Carlo sampler are built once per worker, not per task.
 Every random number is seeded from the case itself (:func:`validation.gt.scene.case_seed`), so a record

@@ -255,3 +255,23 @@ def test_the_command_line_is_parsed_without_loading_dask():
     code = "import sys, validation.cli as c; c.build_parser(); print('distributed' in sys.modules, 'dask' in sys.modules)"
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
     assert r.stdout.split() == ["False", "False"]
+
+
+def test_angle_tasks_take_chunks_of_one_map_and_material(suite):
+    """Each angle task is consecutive cases of one map and one material, at most CHUNK_CASES of them, and the
+    chunks hold every index asked for once, in order."""
+    from validation.config.suite import load_suite
+    from validation.run import tasks
+    s = load_suite(suite)
+    cases = s.cases()
+    todo = [i for i in range(len(cases)) if i != 3]  # one case resumed from the journal
+    for size in (tasks.CHUNK_CASES, 4):
+        old, tasks.CHUNK_CASES = tasks.CHUNK_CASES, size
+        try:
+            chunks = tasks.angle_chunks(s, todo)
+        finally:
+            tasks.CHUNK_CASES = old
+        assert [i for c in chunks for i in c] == todo
+        assert all(len(c) <= size and len({(cases[i].envmap.name, cases[i].material.name) for i in c}) == 1
+                   for c in chunks)
+        assert len(chunks) == (2 if size >= 6 else 4)  # 2 materials x 6 views
