@@ -21,16 +21,17 @@ def test_counts_launches_and_distinct_kernels_per_phase():
 
 
 def test_counts_kernels_that_read_unaligned_numpy_memory():
-    """A numpy array at an address that is not a multiple of 64 bytes gives a kernel with ``align 1`` loads (a
-    hash that depends on the allocator); ``from_numpy`` copies it to aligned memory, and the kernel is the same
-    wherever the array was."""
+    """A numpy array at an address that is not a multiple of the vector width (32 bytes with AVX2, 64 with
+    AVX-512) gives a kernel with ``align 1`` loads (a hash that depends on the allocator); ``from_numpy`` copies
+    it to aligned memory, and the kernel is the same wherever the array was. The offsets are 4 bytes past a
+    multiple of 8, unaligned at every width."""
     import numpy as np
 
     from realtime_model._dr import from_numpy
 
     buf = np.zeros(4096, np.uint8)
     start = -buf.ctypes.data % 64
-    views = [np.frombuffer(buf[start + off:start + off + 4000], np.float32) for off in (0, 4, 16, 32)]
+    views = [np.frombuffer(buf[start + off:start + off + 4000], np.float32) for off in (0, 4, 12, 20)]
     with KernelCounter() as k:
         k.phase("raw")
         for v in views:
