@@ -7,6 +7,13 @@
   run unchanged inside the GT BSDF plugin.
 - ``cuda``: an NVIDIA GPU (``drjit.cuda.ad``), for ``decorval bench --backend
   cuda``; the GT side stays on the CPU variant and is not used there.
+
+``DECORVAL_LLVM_TARGET`` (read once, likewise) picks the instructions drjit's CPU backend compiles
+for: ``native`` (default, this CPU at its widest vectors) or ``x86-64-v3`` (AVX2 and FMA, 8 float32
+lanes, which every x86-64 CPU since 2013 runs). A kernel's float32 results depend on its vector width
+(its reductions group the lanes by it) and on the instruction set (an AVX-512 reciprocal is another
+approximation than an AVX2 one), so two CPUs give the same bits only when both compile for one target:
+runs that must be compared to the bit across machines, as the behaviour test's, pin it.
 """
 import importlib
 import os
@@ -33,7 +40,52 @@ if BACKEND == "cuda" and not dr.has_backend(dr.JitBackend.CUDA):
     raise BackendError("DECORVAL_BACKEND=cuda: drjit finds no CUDA device or driver on this machine; unset it "
                        "(the CPU, llvm, is the default)")
 
+#: Named LLVM targets: (CPU, features, float32 lanes); ``native`` is drjit's own choice for this CPU.
+LLVM_TARGETS = {"native": None,
+                "x86-64-v3": ("haswell", "+avx,+avx2,+fma,+f16c,+bmi,+bmi2,+lzcnt,+popcnt,+sse4.2,+movbe", 8)}
+LLVM_TARGET = os.environ.get("DECORVAL_LLVM_TARGET", "native").strip().lower() or "native"
+if LLVM_TARGET not in LLVM_TARGETS:
+    raise BackendError(f"DECORVAL_LLVM_TARGET={LLVM_TARGET!r}: allowed are {', '.join(LLVM_TARGETS)}")
+
 _types = importlib.import_module(f"drjit.{BACKEND}.ad")
+
+
+def _set_llvm_target(cpu: str, features: str, width: int) -> None:
+    """drjit-core's ``jit_llvm_set_target`` (not exposed in Python), after the backend's initialisation,
+    which would otherwise replace it with the host's."""
+    import ctypes
+    from pathlib import Path
+    try:
+        lib = ctypes.CDLL(str(Path(dr.__file__).parent / "libdrjit-core.so"))
+        set_target = lib._Z19jit_llvm_set_targetPKcS0_j
+    except (OSError, AttributeError) as e:
+        raise BackendError(f"DECORVAL_LLVM_TARGET={LLVM_TARGET}: this drjit has no jit_llvm_set_target ({e}); "
+                           "unset it (native is the default)") from None
+    set_target.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_uint32]
+    set_target(cpu.encode(), features.encode(), width)
+
+
+#: The CPU flags (``/proc/cpuinfo``) a named target needs.
+_TARGET_FLAGS = {"native": (), "x86-64-v3": ("avx", "avx2", "fma", "f16c", "bmi1", "bmi2", "abm", "movbe")}
+
+
+def host_runs_llvm_target(name: str) -> bool:
+    """Whether this CPU runs code compiled for the named target of :data:`LLVM_TARGETS`."""
+    if not _TARGET_FLAGS[name]:
+        return True
+    try:
+        with open("/proc/cpuinfo") as f:
+            have = next((ln.split(":", 1)[1].split() for ln in f if ln.startswith("flags")), [])
+    except OSError:
+        return False
+    return all(x in have for x in _TARGET_FLAGS[name])
+
+
+if LLVM_TARGETS[LLVM_TARGET] is not None and dr.has_backend(dr.JitBackend.LLVM):
+    if not host_runs_llvm_target(LLVM_TARGET):
+        raise BackendError(f"DECORVAL_LLVM_TARGET={LLVM_TARGET}: this CPU lacks AVX2/FMA; unset it "
+                           "(native is the default)")
+    _set_llvm_target(*LLVM_TARGETS[LLVM_TARGET])
 Array2f, Array3f, Array4f, ArrayXf, Bool = _types.Array2f, _types.Array3f, _types.Array4f, _types.ArrayXf, _types.Bool
 Float, Float64, TensorXf, UInt32 = _types.Float, _types.Float64, _types.TensorXf, _types.UInt32
 Array3f64, UInt64, PCG32 = _types.Array3f64, _types.UInt64, _types.PCG32

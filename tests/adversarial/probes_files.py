@@ -1046,6 +1046,7 @@ for tag, target in (("text-file", "{dir}/notlib.so"), ("dev-null", "/dev/null"),
 add(P("files-env-libllvm-text-sh", ["sh", "env.exr"], {"env.exr": exr(), "notlib.so": "x\n"},
       env={"DRJIT_LIBLLVM_PATH": "{dir}/notlib.so"}, timeout=60))
 add(run_args("files-env-backend-bogus", "out", env={"DECORVAL_BACKEND": "../../etc"}))
+add(run_args("files-env-llvm-target-bogus", "out", env={"DECORVAL_LLVM_TARGET": "znver9\n"}))
 add(run_args("files-env-backend-cuda-run", "out", env={"DECORVAL_BACKEND": "cuda"}, expect={0, 1, 2},
              check=either(), timeout=120))
 

@@ -35,11 +35,22 @@ roughness is squared in float32 in the GT as in the model, and the GT values mov
 relative (their standard errors are 1e-3 and more), everything derived from them by as much, the
 footprint's light bias by 1.2e-3 of its own small value. The suite pins ``dp.supersample = 4``,
 the default when these values were written, so that they stand.
+
+The run pins drjit's CPU target too, ``DECORVAL_LLVM_TARGET=x86-64-v3`` (:mod:`realtime_model._dr`), and the
+values were written again with it: by default drjit compiles for the CPU it runs on, whose vector width (8
+float32 lanes with AVX2, 16 with AVX-512) groups the lanes of its sums and whose reciprocal approximations
+differ, so the same code gave other values on another CPU. Run natively on an AVX-512 CPU and on an AVX2
+one, 1,391 values differed: the angle cases' by float32 rounding (at most 2e-5 relative, the exact
+reference's z by 4e-4), the 16-spp image GT's noise metrics by up to 1.5e-3 (Monte Carlo decisions that a
+rounding flips). With the target pinned, the AVX-512 CPU gives the AVX2 CPU's native values.
 """
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 FIXTURES = ROOT / "tests" / "fixtures"
@@ -74,9 +85,13 @@ def test_differences_finds_a_changed_value():
 
 
 def test_fixed_suite_results_unchanged(tmp_path):
+    from realtime_model._dr import host_runs_llvm_target
+    if not host_runs_llvm_target("x86-64-v3"):
+        pytest.skip("the values were written for the x86-64-v3 target (AVX2, FMA), which this CPU cannot run")
     out = tmp_path / "run"
     subprocess.run([sys.executable, "-m", "validation.cli", "run", str(FIXTURES / "behaviour_suite.toml"),
-                    "--out", str(out), "--quiet", "--no-gt-cache"], check=True, cwd=ROOT)
+                    "--out", str(out), "--quiet", "--no-gt-cache"], check=True, cwd=ROOT,
+                   env={**os.environ, "DECORVAL_LLVM_TARGET": "x86-64-v3"})
     want = json.loads((FIXTURES / "behaviour_results.json").read_text())
     got = json.loads((out / "results.json").read_text())
     diff = differences(want, got)

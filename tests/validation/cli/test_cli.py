@@ -148,6 +148,31 @@ def test_unknown_backend_is_one_line(tmp_path):
     assert len(lines) == 1 and "DECORVAL_BACKEND='metal'" in lines[0] and "llvm, cuda" in lines[0]
 
 
+def test_unknown_llvm_target_is_one_line(tmp_path):
+    """DECORVAL_LLVM_TARGET picks drjit's CPU target; a name it does not know stops at once."""
+    rc, lines = _sh_in_fresh_process(DECORVAL_LLVM_TARGET="avx9")
+    assert rc == 2
+    assert len(lines) == 1 and "DECORVAL_LLVM_TARGET='avx9'" in lines[0] and "native, x86-64-v3" in lines[0]
+
+
+def test_the_llvm_target_pin_reaches_drjit_and_mitsuba():
+    """With ``x86-64-v3`` the kernels drjit compiles, the GT's included, are 8-lane AVX2 code on any CPU."""
+    from realtime_model._dr import host_runs_llvm_target
+    if not host_runs_llvm_target("x86-64-v3"):
+        pytest.skip("this CPU cannot run x86-64-v3 code")
+    code = ("import ctypes, pathlib\n"
+            "from realtime_model._dr import dr\n"
+            "import mitsuba as mi\n"
+            "mi.set_variant('llvm_ad_rgb')\n"
+            "lib = ctypes.CDLL(str(pathlib.Path(dr.__file__).parent / 'libdrjit-core.so'))\n"
+            "cpu, w = lib._Z19jit_llvm_target_cpuv, lib._Z21jit_llvm_vector_widthv\n"
+            "cpu.restype, w.restype = ctypes.c_char_p, ctypes.c_uint32\n"
+            "print(cpu().decode(), w())\n")
+    r = subprocess.run([sys.executable, "-c", code], env=dict(os.environ, DECORVAL_LLVM_TARGET="x86-64-v3"),
+                       capture_output=True, text=True, cwd=ROOT, check=True)
+    assert r.stdout.split() == ["haswell", "8"]
+
+
 def test_interrupted_run_keeps_finished_cases(tiny_suite, tmp_path, monkeypatch):
     from validation.run import runner
     from validation.config import load_suite
