@@ -162,12 +162,12 @@ def precompute(env: _envmap.Equirect, settings: RealtimeSettings = RealtimeSetti
                        tuple(k for k in PRECOMPUTED_STAGES if k in stages), chain)
 
 
-def prefilter(dp: _dp.DualParaboloid, settings: RealtimeSettings) -> _pf.PrefilteredChain:
+def prefilter(dp: _dp.DualParaboloid, settings: RealtimeSettings, near=None) -> _pf.PrefilteredChain:
     """The chain of ``specular.method = "prefiltered"`` from the dual paraboloid ``dp``, with the ``specular``
-    knobs (:func:`realtime_model.prefiltered.prefilter`)."""
+    knobs (:func:`realtime_model.prefiltered.prefilter`; ``near``: only the texels near those directions)."""
     sp = settings.specular
     return _pf.prefilter(dp, sp.storage, sp.prefilter_levels, sp.lod_mapping, sp.prefilter_samples, sp.lod_bias,
-                         sp.sequence, sp.prefilter_min_size, settings.dp.border, sp.lod_formula)
+                         sp.sequence, sp.prefilter_min_size, settings.dp.border, sp.lod_formula, near=near)
 
 
 def first_sum(pre: Precomputed, R, roughness) -> Array3f:

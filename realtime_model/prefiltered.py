@@ -147,10 +147,35 @@ def _directions(storage: str, sides: tuple, border: bool) -> tuple:
     return _DIRS[key]
 
 
+#: A texel near a direction (:func:`near_texels`): within this many of its level's texel sides (in radians,
+#: NEAR_TEXELS / side) of it. A texel of a level of side n spans at most 4/n rad (the paraboloid's rim; a cube
+#: face's texel less), and a bilinear lookup reads texels within 1.5 such spans of its point.
+NEAR_TEXELS = 12.0
+
+
+def near_texels(storage: str, sides: tuple, near, border: bool = True) -> np.ndarray:
+    """Packed indices of the texels above level 0 within :data:`NEAR_TEXELS` texel sides of one of the
+    directions ``near`` ((k, 3)): every texel a lookup at those directions reads, and a margin."""
+    d, lvl = dp_texel_directions(sides, border) if storage == "dp" else _cube.texel_directions(sides)
+    u = np.asarray(near, np.float64).reshape(-1, 3)
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    cos = (d / np.linalg.norm(d, axis=1, keepdims=True)) @ u.T
+    reach = np.cos(np.minimum(NEAR_TEXELS / np.asarray(sides, np.float64)[lvl], np.pi))
+    return np.flatnonzero((lvl > 0) & (cos.max(axis=1) >= reach)).astype(np.uint32)
+
+
+def _directions_at(storage: str, sides: tuple, border: bool, sel) -> tuple:
+    """``(d, level, dst)`` of the packed texels ``sel`` (levels above 0), as :func:`_directions` has them."""
+    d, lvl = dp_texel_directions(sides, border) if storage == "dp" else _cube.texel_directions(sides)
+    idx = np.asarray(sel, np.int64)
+    return (vec3_from_numpy(d[idx].astype(np.float32)), from_numpy(lvl[idx].astype(np.uint32), UInt32),
+            from_numpy(idx.astype(np.uint32), UInt32))
+
+
 def prefilter(source: _dp.DualParaboloid, storage: str = "dp", levels: int = 5, lod_mapping: str = "quadratic",
               n_samples: int = 64, lod_bias: float = 1.0, sequence: str = "hammersley", min_side: int = 16,
-              border: bool = True, lod_formula: str = "colbert_krivanek", resolution: int | None = None
-              ) -> PrefilteredChain:
+              border: bool = True, lod_formula: str = "colbert_krivanek", resolution: int | None = None,
+              near=None) -> PrefilteredChain:
     r"""Prefilter the ``source`` mip chain into ``levels`` roughness levels (module docstring).
 
     The texels of the levels above 0 in as few kernels as drjit's lane limit allows (:data:`MAX_LANES`
@@ -159,6 +184,10 @@ def prefilter(source: _dp.DualParaboloid, storage: str = "dp", levels: int = 5, 
     ``sequence``, ``lod_formula`` as there); level 0 is the mirror: the source read at d (lod 0), or the
     source's own level-0 texels when the store is a dual paraboloid of the source's side. Level sides from
     :func:`level_sides` with ``min_side`` from ``resolution`` (the source's side unless given); ``border``: the dual paraboloid's (the cube has its own, :mod:`.cubemap`).
+
+    ``near``: directions ((k, 3)) around which alone the levels above 0 are prefiltered (:func:`near_texels`;
+    the others stay 0), for checks of lookups at those directions: each texel is computed on its own, so a
+    lookup there reads what it reads from the whole chain, to the bit, at a fraction of its cost.
     """
     if storage not in STORAGES:
         raise ValueError(f"storage must be one of {', '.join(STORAGES)}, got {storage!r}")
@@ -168,6 +197,8 @@ def prefilter(source: _dp.DualParaboloid, storage: str = "dp", levels: int = 5, 
     sides = level_sides(int(resolution or R), levels, min_side, storage)
     rough = level_roughness(levels, lod_mapping)
     d0, dst0, d, lvl, dst, n = _directions(storage, sides, border)
+    if near is not None:
+        d, lvl, dst = _directions_at(storage, sides, border, near_texels(storage, sides, near, border))
     flat = dr.zeros(Float, 4 * n)
     if storage == "dp" and sides[0] == R:  # the source's own texels: copied (a lookup would blend the border's)
         hemi = sum(r * r for r in sides)

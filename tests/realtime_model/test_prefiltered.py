@@ -156,3 +156,23 @@ def test_at_its_accurate_end_the_technique_converges_to_the_split_sum_limit(name
             errs.append(float(np.asarray(spec[0])[0] * y[0] + np.asarray(spec[1])[0] * y[1]
                               + np.asarray(spec[2])[0] * y[2]) / float(want @ y) - 1.0)
         assert np.mean(np.abs(errs)) < SPLIT_SUM_LIMIT_TOLERANCE, (name, r, np.round(errs, 4))
+
+
+@pytest.mark.parametrize("storage", pf.STORAGES)
+def test_a_chain_prefiltered_near_some_directions_reads_there_as_the_whole_chain(storage, equirect):
+    """Prefiltered only at the texels near a few directions (:func:`near_texels`), the chain's lookups at those
+    directions, at every roughness, are the whole chain's to the bit, and the chain computes a small part of it."""
+    src = dp.build(equirect("courtyard"), 64, supersample=2)
+    kw = dict(levels=6, lod_mapping="linear", n_samples=32, min_side=64)
+    whole = pf.prefilter(src, storage, **kw)
+    R = _upper_dirs(6, 3) * [1, 1, -1] if storage == "cube" else _upper_dirs(6, 3)
+    R[0] = [0.999, 0.0, 0.0447]  # by the paraboloids' rim, where lookups read the other one's border
+    R /= np.linalg.norm(R, axis=1, keepdims=True)
+    part = pf.prefilter(src, storage, near=R, **kw)
+    from realtime_model import cubemap
+    sides = tuple(whole.texture.level_sides if storage == "dp" else whole.texture.sides)
+    n_all = len((pf.dp_texel_directions(sides) if storage == "dp" else cubemap.texel_directions(sides))[0])
+    assert len(pf.near_texels(storage, sides, R)) < 0.25 * n_all
+    for r in np.linspace(0.0, 1.0, 11):
+        a, b = _np(pf.lookup(whole, _vec(R), r)), _np(pf.lookup(part, _vec(R), r))
+        assert np.array_equal(a, b), (r, np.abs(a - b).max())
