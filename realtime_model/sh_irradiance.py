@@ -215,9 +215,11 @@ def sh_project(env: _envmap.Equirect, order: int = SH_ORDER) -> np.ndarray:
     read as one packet, for :data:`SH_ROWS_PER_LANE` rows. Per row it forms the ``2*order - 1``
     azimuthal sums :math:`\sum_j L_{ij} b_m(\phi_j)` of its tile (per channel) and adds them,
     times the row factors, into ``3 * order**2`` float32 accumulators; the lanes' sums are then
-    widened to float64 and scatter-added (with per-thread accumulators on the CPU). Each
-    float32 partial sum holds at most ``8 P`` texels, so the result is the float64 sum to about
-    1e-7 relative.
+    widened to float64 and summed in lane order, outside the kernel. Each float32 partial sum
+    holds at most ``8 P`` texels, so the result is the float64 sum to about 1e-7 relative. (A
+    scatter-add of the lanes into the coefficients, in the kernel, summed them in the order
+    drjit's threads took its blocks: the last bits changed with the thread count and from run to
+    run.)
     """
     W, H = env.width, env.height
     rows, cols = _sh_tables(W, H, env.rotation_deg, order)
@@ -257,11 +259,10 @@ def sh_project(env: _envmap.Equirect, order: int = SH_ORDER) -> np.ndarray:
 
     out = dr.while_loop((row, end, *[Float(0.0) for _ in range(3 * n)]),
                         lambda row, end, *acc: row < end, body)
-    coeffs = dr.zeros(Float64, 3 * n)
-    for k, v in enumerate(out[2:]):
-        dr.scatter_reduce(dr.ReduceOp.Add, coeffs, Float64(v), UInt32(k))
-    dr.eval(coeffs)
-    return np.asarray(coeffs, np.float64).reshape(n, 3)
+    acc = out[2:]
+    dr.eval(*acc)
+    lanes = np.stack([np.asarray(v) for v in acc])  # (3 n, lanes) float32
+    return np.add.reduce(lanes, axis=1, dtype=np.float64).reshape(n, 3)  # in a fixed order, in float64
 
 
 def order_of(coeffs) -> int:

@@ -121,6 +121,23 @@ def test_fused_projection_equals_transform_then_integrate(equirect):
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-6 * np.abs(b).max())
 
 
+def test_fused_projection_is_the_same_on_any_thread_count(equirect):
+    """Every bit of the coefficients whatever the number of drjit's threads and however they take its blocks
+    (a run on a 1-thread Dask worker and one in a 2-thread process must agree: ``validation.run.cluster``)."""
+    from realtime_model._dr import dr
+    before = dr.thread_count()
+    try:
+        for name in ("night", "interior"):
+            env = equirect(name)
+            got = set()
+            for n in (1, 2, 3, 2, 4, 2):
+                dr.set_thread_count(n)
+                got.add(sh.sh_project(env).tobytes())
+            assert len(got) == 1, (name, len(got))
+    finally:
+        dr.set_thread_count(before)
+
+
 @pytest.mark.parametrize("shape", [(32, 64), (30, 60), (25, 50), (13, 45), (4, 8)])
 def test_fused_projection_any_map_size(shape):
     """Packets of 8, 4, 2 and 1 texels, and a last row block shorter than the others."""
