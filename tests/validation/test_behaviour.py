@@ -42,7 +42,8 @@ float32 lanes with AVX2, 16 with AVX-512) groups the lanes of its sums and whose
 differ, so the same code gave other values on another CPU. Run natively on an AVX-512 CPU and on an AVX2
 one, 1,391 values differed: the angle cases' by float32 rounding (at most 2e-5 relative, the exact
 reference's z by 4e-4), the 16-spp image GT's noise metrics by up to 1.5e-3 (Monte Carlo decisions that a
-rounding flips). With the target pinned, the AVX-512 CPU gives the AVX2 CPU's native values.
+rounding flips). With the target pinned, the AVX-512 CPU gave the values the AVX2 CPU had given natively (each
+of those compared, to every digit).
 """
 import json
 import os
