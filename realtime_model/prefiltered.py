@@ -131,6 +131,11 @@ def dp_texel_directions(sides, border: bool = True) -> tuple:
 _DIRS: dict = {}
 
 
+def _texel_directions(storage: str, sides: tuple, border: bool) -> tuple:
+    """``(d, level)`` of every texel of the store (:func:`dp_texel_directions` or the cube's), numpy."""
+    return dp_texel_directions(sides, border) if storage == "dp" else _cube.texel_directions(sides)
+
+
 def _directions(storage: str, sides: tuple, border: bool) -> tuple:
     """``(d0, dst0, d, level, dst, n)``: level 0's texel directions and packed indices, then those of the other
     levels with their level (drjit arrays, built once per layout), and the number of texels."""
@@ -138,7 +143,7 @@ def _directions(storage: str, sides: tuple, border: bool) -> tuple:
     if key not in _DIRS:
         if len(_DIRS) > 16:
             _DIRS.clear()
-        d, lvl = dp_texel_directions(sides, border) if storage == "dp" else _cube.texel_directions(sides)
+        d, lvl = _texel_directions(storage, sides, border)
         d = d.astype(np.float32)
         dst = np.arange(len(d), dtype=np.uint32)
         z = lvl == 0
@@ -156,20 +161,16 @@ NEAR_TEXELS = 12.0
 def near_texels(storage: str, sides: tuple, near, border: bool = True) -> np.ndarray:
     """Packed indices of the texels above level 0 within :data:`NEAR_TEXELS` texel sides of one of the
     directions ``near`` ((k, 3)): every texel a lookup at those directions reads, and a margin."""
-    d, lvl = dp_texel_directions(sides, border) if storage == "dp" else _cube.texel_directions(sides)
+    return _near(*_texel_directions(storage, sides, border), sides, near)
+
+
+def _near(d, lvl, sides: tuple, near) -> np.ndarray:
+    """:func:`near_texels` of the texels ``(d, lvl)``."""
     u = np.asarray(near, np.float64).reshape(-1, 3)
     u = u / np.linalg.norm(u, axis=1, keepdims=True)
     cos = (d / np.linalg.norm(d, axis=1, keepdims=True)) @ u.T
     reach = np.cos(np.minimum(NEAR_TEXELS / np.asarray(sides, np.float64)[lvl], np.pi))
     return np.flatnonzero((lvl > 0) & (cos.max(axis=1) >= reach)).astype(np.uint32)
-
-
-def _directions_at(storage: str, sides: tuple, border: bool, sel) -> tuple:
-    """``(d, level, dst)`` of the packed texels ``sel`` (levels above 0), as :func:`_directions` has them."""
-    d, lvl = dp_texel_directions(sides, border) if storage == "dp" else _cube.texel_directions(sides)
-    idx = np.asarray(sel, np.int64)
-    return (vec3_from_numpy(d[idx].astype(np.float32)), from_numpy(lvl[idx].astype(np.uint32), UInt32),
-            from_numpy(idx.astype(np.uint32), UInt32))
 
 
 def prefilter(source: _dp.DualParaboloid, storage: str = "dp", levels: int = 5, lod_mapping: str = "quadratic",
@@ -198,7 +199,10 @@ def prefilter(source: _dp.DualParaboloid, storage: str = "dp", levels: int = 5, 
     rough = level_roughness(levels, lod_mapping)
     d0, dst0, d, lvl, dst, n = _directions(storage, sides, border)
     if near is not None:
-        d, lvl, dst = _directions_at(storage, sides, border, near_texels(storage, sides, near, border))
+        d_all, lvl_all = _texel_directions(storage, sides, border)
+        idx = _near(d_all, lvl_all, sides, near)
+        d = vec3_from_numpy(d_all[idx].astype(np.float32))
+        lvl, dst = from_numpy(lvl_all[idx].astype(np.uint32), UInt32), from_numpy(idx, UInt32)
     flat = dr.zeros(Float, 4 * n)
     if storage == "dp" and sides[0] == R:  # the source's own texels: copied (a lookup would blend the border's)
         hemi = sum(r * r for r in sides)
