@@ -50,19 +50,33 @@ if LLVM_TARGET not in LLVM_TARGETS:
 _types = importlib.import_module(f"drjit.{BACKEND}.ad")
 
 
-def _set_llvm_target(cpu: str, features: str, width: int) -> None:
-    """drjit-core's ``jit_llvm_set_target`` (not exposed in Python), after the backend's initialisation,
-    which would otherwise replace it with the host's."""
+def _core(symbol: str, restype=None, argtypes=None):
+    """A function of drjit-core's C++ API that drjit's Python module does not expose (by its mangled name)."""
     import ctypes
     from pathlib import Path
+    f = getattr(ctypes.CDLL(str(Path(dr.__file__).parent / "libdrjit-core.so")), symbol)
+    f.restype, f.argtypes = restype, argtypes
+    return f
+
+
+def _set_llvm_target(cpu: str, features: str, width: int) -> None:
+    """drjit-core's ``jit_llvm_set_target``, after the backend's initialisation, which would otherwise replace
+    it with the host's."""
+    import ctypes
     try:
-        lib = ctypes.CDLL(str(Path(dr.__file__).parent / "libdrjit-core.so"))
-        set_target = lib._Z19jit_llvm_set_targetPKcS0_j
+        set_target = _core("_Z19jit_llvm_set_targetPKcS0_j", None, [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_uint32])
     except (OSError, AttributeError) as e:
         raise BackendError(f"DECORVAL_LLVM_TARGET={LLVM_TARGET}: this drjit has no jit_llvm_set_target ({e}); "
                            "unset it (native is the default)") from None
-    set_target.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_uint32]
     set_target(cpu.encode(), features.encode(), width)
+
+
+def llvm_target() -> tuple:
+    """``(CPU, float32 lanes)`` that drjit's CPU backend compiles for now."""
+    import ctypes
+    cpu = _core("_Z19jit_llvm_target_cpuv", ctypes.c_char_p)
+    width = _core("_Z21jit_llvm_vector_widthv", ctypes.c_uint32)
+    return cpu().decode(), int(width())
 
 
 #: The CPU flags (``/proc/cpuinfo``) a named target needs.

@@ -160,14 +160,10 @@ def test_the_llvm_target_pin_reaches_drjit_and_mitsuba():
     from realtime_model._dr import host_runs_llvm_target
     if not host_runs_llvm_target("x86-64-v3"):
         pytest.skip("this CPU cannot run x86-64-v3 code")
-    code = ("import ctypes, pathlib\n"
-            "from realtime_model._dr import dr\n"
+    code = ("from realtime_model._dr import llvm_target\n"
             "import mitsuba as mi\n"
             "mi.set_variant('llvm_ad_rgb')\n"
-            "lib = ctypes.CDLL(str(pathlib.Path(dr.__file__).parent / 'libdrjit-core.so'))\n"
-            "cpu, w = lib._Z19jit_llvm_target_cpuv, lib._Z21jit_llvm_vector_widthv\n"
-            "cpu.restype, w.restype = ctypes.c_char_p, ctypes.c_uint32\n"
-            "print(cpu().decode(), w())\n")
+            "print(*llvm_target())\n")
     r = subprocess.run([sys.executable, "-c", code], env=dict(os.environ, DECORVAL_LLVM_TARGET="x86-64-v3"),
                        capture_output=True, text=True, cwd=ROOT, check=True)
     assert r.stdout.split() == ["haswell", "8"]
