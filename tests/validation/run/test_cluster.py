@@ -15,7 +15,11 @@ ROOT = Path(__file__).resolve().parents[3]
 sys.path.insert(0, str(ROOT / "tests" / "adversarial"))
 from faults import values as _values  # noqa: E402  (every value but measured times and dates)
 
-N_CASES = 12
+#: 3 materials x 6 views: three tasks of 6 cases (one per material, :func:`validation.run.tasks.angle_chunks`) on two
+#: workers, so that a third task still runs when the first two have come back, and a kill then lands mid-run.
+#: (With two tasks, both came back at about the same time and a kill after the first often came after both.)
+N_CASES = 18
+LACQUER = ("lacquer", (0.30, 0.12, 0.06), 0.2, 0.0)
 
 
 def _cmd(suite, out, *extra):
@@ -26,7 +30,7 @@ def _cmd(suite, out, *extra):
 def suite(tmp_path_factory):
     from conftest import OAK, STEEL, _suite_toml
     p = tmp_path_factory.mktemp("cluster") / "s.toml"
-    p.write_text(_suite_toml(name="cluster", spp=64, materials=(OAK, STEEL), theta=(0, 75, 85),
+    p.write_text(_suite_toml(name="cluster", spp=64, materials=(OAK, STEEL, LACQUER), theta=(0, 75, 85),
                              phi=(0, 90), top="ladder = true\nphysical = true",
                              extra='[images]\ndecors = ["rusted_metal"]\nenvmaps = ["studio"]\n'
                                    'views = ["top_light_down", "grazing_80"]\nwidth = 16\nspp = 16\n'))
@@ -274,4 +278,4 @@ def test_angle_tasks_take_chunks_of_one_map_and_material(suite):
         assert [i for c in chunks for i in c] == todo
         assert all(len(c) <= size and len({(cases[i].envmap.name, cases[i].material.name) for i in c}) == 1
                    for c in chunks)
-        assert len(chunks) == (2 if size >= 6 else 4)  # 2 materials x 6 views
+        assert len(chunks) == (3 if size >= 6 else 6)  # 3 materials x 6 views
