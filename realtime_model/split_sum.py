@@ -66,30 +66,27 @@ def _sample_points(k, pt, n_samples: int, sequence: str):
     return u1, u2
 
 
-def _fan_out(centre, alpha, n_samples: int, sequence: str):
-    """One lane per (shading point, sample): the point's vector and alpha, and the sample's point set.
+def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tuple) -> tuple:
+    r"""Each shading point's sums over its samples :math:`k = 0, \dots, N-1`: one lane per point, a loop over k
+    in the kernel.
 
-    A uniform ``alpha`` (one value) is used as it is; only a per-point one is gathered."""
-    idx = dr.arange(UInt32, dr.width(centre) * n_samples)
-    pt = idx // n_samples
-    k = idx - pt * n_samples
-    u1, u2 = _sample_points(k, pt, n_samples, sequence)
-    a = Float(alpha) if dr.width(alpha) == 1 else dr.gather(Float, alpha, pt)
-    return dr.gather(Array3f, centre, pt), a, u1, u2
-
-
-def _sample_sum(value, n_samples: int):
-    """Sum of each shading point's ``n_samples`` consecutive lanes.
-
-    For a power-of-two count, ``block_sum`` in symbolic mode: every lane is scatter-added into its
-    point's sum in the kernel that computes it, instead of first writing all ``points x samples``
-    values to memory -- half the forward pass's time at 32 samples. drjit's CPU backend hands
-    lanes to its threads in blocks of 16384, so a power-of-two count never splits a point between
-    two threads, and the summation order, with every bit of the result, is the same on every run.
-    Other counts could be split; they keep the evaluated reduction, whose order is fixed.
+    ``sample(u1, u2)`` gives sample k's terms (a tuple of arrays, one per sum) from its point set
+    (:func:`_sample_points`); ``init`` holds the zeros they are added to. Every lane adds its terms in the
+    order of k, so the sums have the same bits however drjit's CPU backend shares the lanes among its
+    threads. (A lane per (point, sample), scatter-added into the point's sum, was summed in the order the
+    threads took the lanes: drjit splits a small launch, a single point's 32 samples included, among its
+    threads, and with 8-lane vectors 2-6 % of the evaluations of a point at 2 threads changed in the last
+    bit.) The loop is also faster: 149 ms instead of 183 ms for 1 Mpx at 32 samples on 2 cores, no lane
+    per sample written or gathered.
     """
-    pow2 = n_samples & (n_samples - 1) == 0 and n_samples <= 4096
-    return dr.block_sum(value, n_samples, mode="symbolic" if pow2 else "evaluated")
+    pt = dr.arange(UInt32, n_points)
+
+    def body(k, *acc):
+        u1, u2 = _sample_points(k, pt, n_samples, sequence)
+        return (k + 1, *[a + t for a, t in zip(acc, sample(u1, u2))])
+
+    out = dr.while_loop((dr.zeros(UInt32, n_points), *init), lambda k, *acc: k < n_samples, body)
+    return tuple(out[1:])
 
 
 def _sample_lod(dp, pdf, l, n_samples: int, lod_bias: float, lod_formula: str):
@@ -120,17 +117,18 @@ def prefiltered_radiance(dp: _dp.DualParaboloid, R, roughness, n_samples: int = 
     reads level 0: plain importance sampling without filtering).
     """
     R = dr.normalize(Array3f(R))
-    Rk, ak, u1, u2 = _fan_out(R, roughness_to_alpha(Float(opaque(roughness))), n_samples, sequence)
-    h_local = _is.sample_ggx_h(u1, u2, ak)
-    h = _is.to_world(h_local, Rk)
-    l = _is.reflect(Rk, h)
-    NoL = dr.dot(Rk, l)
-    pdf = _is.pdf_ggx_l(h_local.z, h_local.z, ak)
-    lod = _sample_lod(dp, pdf, l, n_samples, lod_bias, lod_formula)
-    L = _dp.lookup(dp, l, lod)
-    w = dr.maximum(NoL, 0.0)
-    num = _sample_sum(L * w, n_samples)
-    den = _sample_sum(w, n_samples)
+    n = dr.width(R)
+    a = roughness_to_alpha(Float(opaque(roughness)))
+
+    def sample(u1, u2):
+        h_local = _is.sample_ggx_h(u1, u2, a)
+        l = _is.reflect(R, _is.to_world(h_local, R))
+        pdf = _is.pdf_ggx_l(h_local.z, h_local.z, a)
+        L = _dp.lookup(dp, l, _sample_lod(dp, pdf, l, n_samples, lod_bias, lod_formula))
+        w = dr.maximum(dr.dot(R, l), 0.0)
+        return L * w, w
+
+    num, den = _sample_sums(n, n_samples, sequence, sample, (dr.zeros(Array3f, n), dr.zeros(Float, n)))
     return num / dr.maximum(den, 1e-20)
 
 
@@ -245,18 +243,21 @@ def specular_filtered_is(dp: _dp.DualParaboloid, wo, base_color, roughness, meta
     This is the ladder step between the exact integral and the split sum.
     """
     from .microfacet import F_Schlick, base_color_to_F0
-    wo = dr.normalize(Array3f(opaque(wo)))
-    alpha = roughness_to_alpha(opaque(float(roughness)))
-    v, ak, u1, u2 = _fan_out(wo, alpha, n_samples, sequence)
-    h = _is.sample_ggx_h(u1, u2, ak)
-    VoH = dr.dot(v, h)
-    l = 2.0 * VoH * h - v
-    NoL, NoV, NoH = l.z, v.z, h.z
-    pdf = _is.pdf_ggx_l(NoH, VoH, ak)
-    lod = _sample_lod(dp, pdf, l, n_samples, lod_bias, lod_formula)
-    L = _dp.lookup(dp, l, lod)
+    v = dr.normalize(Array3f(opaque(wo)))
+    n = dr.width(v)
+    a = roughness_to_alpha(opaque(float(roughness)))
     F0 = base_color_to_F0(opaque(base_color), opaque(float(metallic)))
-    F = F_Schlick(VoH, F0)
-    g_vis = dr.select((NoL > 0) & (VoH > 0) & (NoV > 0),
-                      G_separable(NoL, NoV, ak) * VoH / dr.maximum(NoH * NoV, 1e-12), 0.0)
-    return _sample_sum(L * F * g_vis, n_samples) / n_samples
+
+    def sample(u1, u2):
+        h = _is.sample_ggx_h(u1, u2, a)
+        VoH = dr.dot(v, h)
+        l = 2.0 * VoH * h - v
+        NoL, NoV, NoH = l.z, v.z, h.z
+        pdf = _is.pdf_ggx_l(NoH, VoH, a)
+        L = _dp.lookup(dp, l, _sample_lod(dp, pdf, l, n_samples, lod_bias, lod_formula))
+        g_vis = dr.select((NoL > 0) & (VoH > 0) & (NoV > 0),
+                          G_separable(NoL, NoV, a) * VoH / dr.maximum(NoH * NoV, 1e-12), 0.0)
+        return (L * F_Schlick(VoH, F0) * g_vis,)
+
+    (total,) = _sample_sums(n, n_samples, sequence, sample, (dr.zeros(Array3f, n),))
+    return total / n_samples

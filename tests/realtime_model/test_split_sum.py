@@ -91,16 +91,57 @@ def test_prefiltered_radiance_at_low_roughness_is_the_mirror_lookup():
 
 
 @pytest.mark.parametrize("n_samples", [8, 32, 100])
-def test_sample_sums_are_the_block_sums_and_repeat_bit_for_bit(n_samples):
-    """The per-point sample sum (symbolic for powers of two) is the evaluated block sum to rounding,
-    and a second evaluation gives the same bits (no point's samples are split between threads)."""
+def test_sample_sums_are_each_points_sum_over_its_point_set(n_samples):
+    """Each point's sum over its samples (:func:`_sample_sums`) is the float64 sum of its terms, to float32
+    rounding: here u1 + 2 u2 of the rotated Hammersley set, which differs from point to point."""
+    from realtime_model import importance_sampling as _is
+    from realtime_model._dr import UInt32, dr
+    n_pts = 1000
+    (got,) = ss._sample_sums(n_pts, n_samples, "hammersley_rotated", lambda u1, u2: (u1 + 2.0 * u2,),
+                             (dr.zeros(Float, n_pts),))
+    k = np.arange(n_samples)
+    u1, u2 = k / n_samples, np.array([int(f"{i:032b}"[::-1], 2) / 2.0 ** 32 for i in k])  # Hammersley
+    r1, r2 = (np.asarray(x, np.float64)[:, None] for x in _is.hash_to_unit(dr.arange(UInt32, n_pts)))
+    want = ((u1 + r1) % 1.0 + 2.0 * ((u2 + r2) % 1.0)).sum(axis=1)
+    np.testing.assert_allclose(np.asarray(got), want, rtol=1e-6 * n_samples)
+
+
+def _random_dp(side=32):
+    rng = np.random.default_rng(3)
+    return dp.build(envmap.Equirect.from_array(rng.lognormal(0, 2, (64, 128, 3)).astype(np.float32)), side)
+
+
+def test_a_points_samples_are_summed_in_its_own_lane():
+    """The kernels of the first sum and of the filtered specular of 3 points at 32 samples are 3 lanes wide:
+    no point's samples span lanes, which drjit's threads could take in either order (with a lane per sample,
+    scatter-added into its point's sum, a single point's value changed in its last bit now and then)."""
+    from realtime_model._dr import dr, vec3_from_numpy
+    m = _random_dp()
+    d = np.array([[0.3, -0.2, 0.93], [0.0, 0.6, 0.8], [-0.5, 0.1, 0.86]], np.float32)
+    for f in (lambda: ss.prefiltered_radiance(m, vec3_from_numpy(d), 0.45, 32),
+              lambda: ss.specular_filtered_is(m, vec3_from_numpy(d * [-1, -1, 1]), (0.5, 0.4, 0.3), 0.45, 0.0, 32)):
+        dr.kernel_history_clear()
+        with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+            dr.eval(f())
+            sizes = {h["size"] for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT}
+        assert sizes and max(sizes) == 3, sizes
+
+
+def test_a_points_specular_has_the_same_bits_on_any_thread_count_and_every_run():
+    """One shading point's first sum and filtered specular (the ladder's and the angle cases' single points)
+    repeat to the bit, at 1 to 4 threads: drjit splits a small launch among its threads, and a sum over lanes
+    shared by them changed in its last bit now and then (with 8-lane vectors, about one evaluation in 40 of
+    the behaviour suite's grazing oak at 2 threads)."""
     from realtime_model._dr import dr
-    rng = np.random.default_rng(n_samples)
-    n_pts = 40_000  # several of drjit's 16384-lane blocks
-    vals = rng.lognormal(0.0, 2.0, n_pts * n_samples).astype(np.float32)
-    got = np.asarray(ss._sample_sum(Float(vals), n_samples))
-    want = np.asarray(dr.block_sum(Float(vals), n_samples, mode="evaluated"))
-    np.testing.assert_allclose(got, want, rtol=2e-6)
-    np.testing.assert_allclose(got, vals.astype(np.float64).reshape(n_pts, n_samples).sum(axis=1), rtol=2e-5)
-    for _ in range(3):
-        assert np.array_equal(np.asarray(ss._sample_sum(Float(vals), n_samples)), got)
+    m = _random_dp()
+    before = dr.thread_count()
+    got = set()
+    try:
+        for i in range(240):
+            dr.set_thread_count((1, 2, 3, 4, 2, 2)[i % 6])
+            a = ss.prefiltered_radiance(m, Array3f(0.3, -0.2, 0.93), 0.45, 32)
+            b = ss.specular_filtered_is(m, np.array([-0.3, 0.2, 0.93]), (0.5, 0.4, 0.3), 0.45, 0.0, 32)
+            got.add(tuple(float(np.asarray(x[c])[0]) for x in (a, b) for c in range(3)))
+    finally:
+        dr.set_thread_count(before)
+    assert len(got) == 1, got

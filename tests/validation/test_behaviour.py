@@ -43,7 +43,10 @@ differ, so the same code gave other values on another CPU. Run natively on an AV
 one, 1,391 values differed: the angle cases' by float32 rounding (at most 2e-5 relative, the exact
 reference's z by 4e-4), the 16-spp image GT's noise metrics by up to 1.5e-3 (Monte Carlo decisions that a
 rounding flips). With the target pinned, the AVX-512 CPU gave the values the AVX2 CPU had given natively (each
-of those compared, to every digit).
+of those compared, to every digit). Written once more when each shading point's filtered samples were summed
+in a loop of its own lane (:func:`realtime_model.split_sum._sample_sums`) instead of scatter-added from a lane
+each, whose order drjit's threads could change: the real-time values moved by float32 rounding (at most 3.1e-7
+relative), the small ladder marginals derived from them by up to 1.2e-4 of their own size, the GT not at all.
 """
 import json
 import os
