@@ -223,6 +223,7 @@ def prefilter(source: _dp.DualParaboloid, storage: str = "dp", levels: int = 5, 
             d_k, lvl_k, dst_k = d, lvl, dst
         L = _ss.prefiltered_radiance(source, d_k, dr.gather(Float, rough_f, lvl_k), n_samples, lod_bias, sequence,
                                      lod_formula)
+        dr.eval(L)  # the samples' loop once: three scatters of an unevaluated L ran it once each
         for c in range(3):
             dr.scatter(flat, L[c], dst_k * 4 + c)
         dr.eval(flat)

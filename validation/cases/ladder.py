@@ -38,7 +38,7 @@ import numpy as np
 
 from realtime_model import pipeline as _pipe
 from realtime_model import split_sum as _ss
-from realtime_model._dr import opaque
+from realtime_model._dr import dr, opaque
 from realtime_model.microfacet import base_color_to_F0
 from realtime_model.tone_mapping import luminance
 
@@ -54,6 +54,7 @@ MC_MIN_PAIRS, MC_MAX_PAIRS = 1 << 18, 1 << 22
 
 
 def _rgb(v) -> np.ndarray:
+    dr.eval(v)  # its three channels in one kernel (one at a time, each would run the samples' loop again)
     return np.array([float(np.asarray(v[k])[0]) for k in range(3)])
 
 
