@@ -76,8 +76,8 @@ def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tup
     threads. (A lane per (point, sample), scatter-added into the point's sum, was summed in the order the
     threads took the lanes: drjit splits a small launch, a single point's 32 samples included, among its
     threads, and with 8-lane vectors 2-6 % of the evaluations of a point at 2 threads changed in the last
-    bit.) The loop is also faster: 149 ms instead of 183 ms for 1 Mpx at 32 samples on 2 cores, no lane
-    per sample written or gathered.
+    bit.) The loop is also faster, no lane per sample written or gathered: per Mpx at 32 samples on 2 cores
+    (best of 4 runs), the first sum 142 ms instead of 161, the whole forward pass 150 instead of 169.
     """
     pt = dr.arange(UInt32, n_points)
 
