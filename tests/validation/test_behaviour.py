@@ -47,9 +47,20 @@ of those compared, to every digit). Written once more when each shading point's 
 in a loop of its own lane (:func:`realtime_model.split_sum._sample_sums`) instead of scatter-added from a lane
 each, whose order drjit's threads could change: the real-time values moved by float32 rounding (at most 3.1e-7
 relative), the small ladder marginals derived from them by up to 1.2e-4 of their own size, the GT not at all.
+
+The pin does not make every CPU give the same bits: on an Intel Xeon (Ice Lake server) 1,663 values differed
+from the ones an AMD Zen 5 CPU had written, with the same code and library versions: the GT and real-time
+radiances by float32 rounding (at most 3.9e-6 relative), the exact reference by 2.7e-7
+(:func:`cross_cpu_tolerance`). So the platform that writes the values is recorded beside them
+(``behaviour_platform.json``: the CPU's model and the libraries); a run there must give every value exactly,
+and a run elsewhere every value within the measured cross-CPU rounding, with a margin of 5x and more, far below
+what a report prints. Written again on that Xeon, which the file records (values only; the Zen 5 values are
+within those tolerances of them).
 """
 import json
+import math
 import os
+import platform
 import subprocess
 import sys
 from pathlib import Path
@@ -64,8 +75,65 @@ NOT_COMPARED = {"seconds", "started", "finished", "precompute_seconds", "precomp
                 "versions", "schema_version", "kernels"}
 
 
-def differences(want, got, path="") -> list:
-    """Paths where ``got`` lacks or changes a value of ``want`` (keys only in ``got`` are allowed)."""
+#: Where the fixture's values were written: the CPU and the libraries (``behaviour_platform.json``). On that
+#: platform every value must come back exactly; on another, within :func:`cross_cpu_tolerance`.
+PLATFORM_FILE = FIXTURES / "behaviour_platform.json"
+
+
+def this_platform() -> dict:
+    """What the values' last bits depend on besides the code: the CPU's model and the library versions."""
+    import drjit
+    import mitsuba
+    import numpy
+    model = platform.processor() or platform.machine()
+    try:
+        model = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                     if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return {"cpu": model, "cpus": os.cpu_count(), "drjit": drjit.__version__, "mitsuba": mitsuba.__version__,
+            "numpy": numpy.__version__, "llvm_target": "x86-64-v3"}
+
+
+#: Keys whose values are in units of a standard error (z-scores and their statistics).
+Z_KEYS = {"z", "z_mean", "z_std", "max_abs_z"}
+#: Parts of the results computed from few-sample Monte Carlo decisions (the 16-spp image GT and its noise
+#: study), where a rounding that flips one decision moves a metric by a sample's share.
+MC_DECISION_PARTS = (".images[", ".gt_noise")
+
+
+def cross_cpu_tolerance(path: str) -> tuple:
+    """``(rel, abs)``: how far a value at ``path`` may move between two CPUs when the code is the same.
+
+    Measured between the CPU that wrote the fixture (AMD EPYC, Zen 5) and an Intel Xeon (Ice Lake server), both
+    with drjit pinned to x86-64-v3: 1,663 values differ, through the float32 rounding of libraries that pick
+    their code by CPU (OpenBLAS's kernels account for some; the rest was not pinned down), at most 3.9e-6
+    relative in the GT and real-time radiances, 2.7e-7 in the exact reference, 1.2e-4 in a physical
+    counterpart's GT, 6.4e-7 absolute in a relative error or marginal, 1e-4 in a z-score, and 1.4 % (6.6e-6
+    absolute) or 1e-3 relative in the 16-spp image metrics. The tolerances are at least 5x those, and far below
+    what the reports print or the gate's practical tolerance (5e-5 in a relative error): a value passes if it
+    is within ``rel`` of the fixture's, relative, or within ``abs`` absolute."""
+    leaf = path.rsplit(".", 1)[-1].split("[", 1)[0]
+    if leaf in Z_KEYS:
+        return 0.0, 1e-3
+    if any(part in path for part in MC_DECISION_PARTS):
+        return 1e-2, 5e-5
+    return 1e-3, 5e-6
+
+
+def _close(want, got, path: str) -> bool:
+    if not (isinstance(want, (int, float)) and isinstance(got, (int, float))) or isinstance(want, bool) \
+            or isinstance(got, bool):
+        return False
+    if not (math.isfinite(want) and math.isfinite(got)):
+        return False
+    rel, tol = cross_cpu_tolerance(path)
+    return abs(got - want) <= max(rel * abs(want), tol)
+
+
+def differences(want, got, path="", tolerant=False) -> list:
+    """Paths where ``got`` lacks or changes a value of ``want`` (keys only in ``got`` are allowed); with
+    ``tolerant``, numbers may move by :func:`cross_cpu_tolerance`."""
     if isinstance(want, dict):
         if not isinstance(got, dict):
             return [f"{path}: expected a table"]
@@ -73,19 +141,41 @@ def differences(want, got, path="") -> list:
         for k, v in want.items():
             if k in NOT_COMPARED:
                 continue
-            out += differences(v, got[k], f"{path}.{k}") if k in got else [f"{path}.{k}: missing"]
+            out += differences(v, got[k], f"{path}.{k}", tolerant) if k in got else [f"{path}.{k}: missing"]
         return out
     if isinstance(want, list):
         if not isinstance(got, list) or len(got) != len(want):
             return [f"{path}: expected a list of {len(want)}"]
-        return [d for i, (a, b) in enumerate(zip(want, got)) for d in differences(a, b, f"{path}[{i}]")]
-    return [] if want == got else [f"{path}: {want!r} before, {got!r} now"]
+        return [d for i, (a, b) in enumerate(zip(want, got)) for d in differences(a, b, f"{path}[{i}]", tolerant)]
+    if want == got or (tolerant and _close(want, got, path)):
+        return []
+    return [f"{path}: {want!r} before, {got!r} now"]
 
 
 def test_differences_finds_a_changed_value():
     assert differences({"a": [1.0, {"b": 2.0}]}, {"a": [1.0, {"b": 2.0}], "new": 1}) == []
     assert differences({"a": [1.0, {"b": 2.0}]}, {"a": [1.0, {"b": 2.0000001}]}) == [".a[1].b: 2.0 before, 2.0000001 now"]
     assert differences({"a": 1}, {}) == [".a: missing"]
+
+
+def test_across_cpus_a_value_may_move_by_rounding_but_not_by_a_change():
+    want = {"cases": [{"gt": {"rgb": [0.5]}, "error": {"rel": 1e-4, "z": 0.5}, "name": "oak"}],
+            "images": [{"metrics": {"mean_rel": 4.8e-4}}]}
+
+    def moved(rgb=0.5, rel=1e-4, z=0.5, mean_rel=4.8e-4, name="oak"):
+        return {"cases": [{"gt": {"rgb": [rgb]}, "error": {"rel": rel, "z": z}, "name": name}],
+                "images": [{"metrics": {"mean_rel": mean_rel}}]}
+    # what two CPUs gave (5x below each tolerance): a radiance's float32 rounding, a relative error, a z, an image metric
+    assert differences(want, moved(0.5 * (1 + 3.9e-6), 1e-4 + 6.4e-7, 0.5 + 1e-4, 4.8e-4 + 6.6e-6), tolerant=True) == []
+    # a change a refactor could make: 0.2 % in a radiance, 1e-5 in a relative error, 0.01 in a z, a string
+    assert len(differences(want, moved(rgb=0.5 * 1.002), tolerant=True)) == 1
+    assert len(differences(want, moved(rel=1e-4 + 1e-5), tolerant=True)) == 1
+    assert len(differences(want, moved(z=0.51), tolerant=True)) == 1
+    assert len(differences(want, moved(mean_rel=4.8e-4 * 1.02 + 5e-5), tolerant=True)) == 1
+    assert len(differences(want, moved(name="walnut"), tolerant=True)) == 1
+    assert len(differences(want, moved(rgb=float("nan")), tolerant=True)) == 1
+    # exact where the platform is the fixture's
+    assert len(differences(want, moved(0.5 * (1 + 3.9e-6)))) == 1
 
 
 def test_fixed_suite_results_unchanged(tmp_path):
@@ -98,5 +188,8 @@ def test_fixed_suite_results_unchanged(tmp_path):
                    env={**os.environ, "DECORVAL_LLVM_TARGET": "x86-64-v3"})
     want = json.loads((FIXTURES / "behaviour_results.json").read_text())
     got = json.loads((out / "results.json").read_text())
-    diff = differences(want, got)
-    assert not diff, f"{len(diff)} values changed, first: {diff[:5]}"
+    written_on = json.loads(PLATFORM_FILE.read_text())
+    same = written_on == this_platform()
+    diff = differences(want, got, tolerant=not same)
+    where = "on the fixture's platform, exactly" if same else f"on another platform than {written_on}, within rounding"
+    assert not diff, f"{len(diff)} values changed ({where}), first: {diff[:5]}"
