@@ -27,7 +27,7 @@ key                        default    meaning
 ``specular.storage``       dp         where ``prefiltered`` keeps its chain: ``dp`` (dual paraboloid) or ``cube``
 ``specular.lod_mapping``   quadratic  roughness to level: ``linear`` (glTF), ``sqrt`` (Filament < 1.9) or
                                       ``quadratic`` (Filament, r (2 - r))
-``specular.prefilter_samples`` 64     filtered importance samples per texel of the prefilter
+``specular.prefilter_samples`` 64     filtered importance samples per texel of the prefilter, 1-2^20
 ``specular.prefilter_levels``  5      roughness levels of the chain (Filament's 5), 1-32
 ``specular.prefilter_min_size`` 16    level k has side max(dp.resolution >> k, this), at most dp.resolution (a
                                       cube's faces half that): 16 is the engines' smallest mip; dp.resolution
@@ -82,6 +82,9 @@ DISPLAY_OPERATORS = ("reinhard", "clamp")
 #: The most lanes of one precomputation array (the LUT's samples, the paraboloids' level-0 lookups): 2^30,
 #: a quarter of drjit's 2^32 limit and about 12 GB of float32 x 3.
 MAX_LANES = 2 ** 30
+#: Most filtered samples per texel of the prefilter (``specular.prefilter_samples``): its accurate end, where
+#: the chain converges to the split-sum limit at roughness 0.2 (2^18 on the shipped maps).
+MAX_PREFILTER_SAMPLES = 2 ** 20
 
 
 def _choice(name, value, allowed):
@@ -151,7 +154,7 @@ class SpecularSettings:
         _choice("specular.method", self.method, SPECULAR_METHODS)
         _choice("specular.storage", self.storage, STORAGES)
         _choice("specular.lod_mapping", self.lod_mapping, LOD_MAPPINGS)
-        _int_range("specular.prefilter_samples", self.prefilter_samples, 1, 65536)
+        _int_range("specular.prefilter_samples", self.prefilter_samples, 1, MAX_PREFILTER_SAMPLES)
         _int_range("specular.prefilter_levels", self.prefilter_levels, 1, MAX_PREFILTER_LEVELS)
         _int_range("specular.prefilter_min_size", self.prefilter_min_size, 1, 8192)
 

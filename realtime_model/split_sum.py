@@ -66,6 +66,13 @@ def _sample_points(k, pt, n_samples: int, sequence: str):
     return u1, u2
 
 
+#: From this many samples per point on, :func:`_sample_sums` compensates its float32 sums (Neumaier). A plain
+#: float32 sum of N terms loses each term below half an ulp of the sum so far: measured on the studio map's first
+#: sum at roughness 0.2, 2^22 samples came out 0.8 % low at every view (2^18: within 0.4 %). The shader's sums of
+#: a few dozen samples are left as a GPU sums them.
+COMPENSATED_SAMPLES = 4096
+
+
 def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tuple) -> tuple:
     r"""Each shading point's sums over its samples :math:`k = 0, \dots, N-1`: one lane per point, a loop over k
     in the kernel.
@@ -78,15 +85,34 @@ def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tup
     threads, and with 8-lane vectors 2-6 % of the evaluations of a point at 2 threads changed in the last
     bit.) The loop is also faster, no lane per sample written or gathered: per Mpx at 32 samples on 2 cores
     (best of 4 runs), the first sum 142 ms instead of 161, the whole forward pass 150 instead of 169.
+
+    From :data:`COMPENSATED_SAMPLES` samples on, each sum carries Neumaier's compensation term (the rounding
+    error of every addition, added back at the end), so that it stays the float64 sum to float32 precision
+    whatever N is.
     """
     pt = dr.arange(UInt32, n_points)
+    if n_samples < COMPENSATED_SAMPLES:
+        def body(k, *acc):
+            u1, u2 = _sample_points(k, pt, n_samples, sequence)
+            return (k + 1, *[a + t for a, t in zip(acc, sample(u1, u2))])
 
-    def body(k, *acc):
+        out = dr.while_loop((dr.zeros(UInt32, n_points), *init), lambda k, *acc: k < n_samples, body)
+        return tuple(out[1:])
+    m = len(init)
+
+    def body_compensated(k, *state):  # Neumaier: c holds what each addition to s rounded away
+        s, c = list(state[:m]), list(state[m:])
         u1, u2 = _sample_points(k, pt, n_samples, sequence)
-        return (k + 1, *[a + t for a, t in zip(acc, sample(u1, u2))])
+        for i, t in enumerate(sample(u1, u2)):
+            s_new = s[i] + t
+            lost = dr.select(dr.abs(s[i]) >= dr.abs(t), (s[i] - s_new) + t, (t - s_new) + s[i])
+            s[i], c[i] = s_new, c[i] + lost
+        return (k + 1, *s, *c)
 
-    out = dr.while_loop((dr.zeros(UInt32, n_points), *init), lambda k, *acc: k < n_samples, body)
-    return tuple(out[1:])
+    zeros = tuple(type(a)(a) * 0.0 for a in init)
+    out = dr.while_loop((dr.zeros(UInt32, n_points), *init, *zeros), lambda k, *state: k < n_samples,
+                        body_compensated)
+    return tuple(s + c for s, c in zip(out[1:1 + m], out[1 + m:]))
 
 
 def _sample_lod(dp, pdf, l, n_samples: int, lod_bias: float, lod_formula: str):

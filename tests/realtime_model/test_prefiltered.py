@@ -118,10 +118,10 @@ def test_cube_and_dual_paraboloid_stores_agree_within_their_resampling_error(equ
         assert diffs[1] < diffs[0] / 2.5, (r, diffs)
 
 
-#: The prefiltered technique with every knob at its accurate end: 65536 filtered samples per texel, 21 levels
+#: The prefiltered technique with every knob at its accurate end: 262144 filtered samples per texel, 21 levels
 #: (linear: a roughness step of 0.05, so that the checked roughnesses are levels) all at the full 256 texels a
 #: side, and a 128 x 4096-sample LUT.
-ACCURATE_END = {"specular.method": "prefiltered", "specular.prefilter_samples": 65536, "dp.resolution": 256,
+ACCURATE_END = {"specular.method": "prefiltered", "specular.prefilter_samples": 262144, "dp.resolution": 256,
                 "specular.prefilter_levels": 21, "specular.prefilter_min_size": 256, "specular.lod_mapping": "linear",
                 "lut.size": 128, "lut.samples": 4096}
 #: What the accurate end must reach: the mean over views of |relative luminance error| of the specular term.
@@ -133,16 +133,18 @@ SPLIT_SUM_LIMIT_TOLERANCE = 0.015
 def test_at_its_accurate_end_the_technique_converges_to_the_split_sum_limit(name, equirect):
     """The specular term of the whole technique (prefilter, chain, lookup, LUT) against Karis' first sum without
     sampling error times the exact directional albedo (float64 quadratures), for a bright metal (F0 = 0.9) seen
-    from 12 views (cos theta uniform in [0.1, 1]), per roughness the decor materials span from 0.35.
+    from 12 views (cos theta uniform in [0.1, 1]), per roughness the decor materials span, from 0.2.
 
     The chain is prefiltered at the texels its lookups at the 12 reflected directions read (``near``: the
     whole chain's values there, to the bit, :func:`test_a_chain_prefiltered_near_some_directions_reads_there_as_the_whole_chain`),
-    so that 65536 samples take seconds. What each knob was worth, measured (mean |error|, worst map): 16384
-    samples left 1.71 % at 0.9 on night (65536: 0.36 %), the sun and lamps being undersampled; 12 levels
-    (a step of 1/11) left 12.9 % at 0.2 and 3.1 % at 0.35 on studio, roughness between levels being a blend of
-    two other lobes (21 levels: 2.9 % and 0.71 % at 128 texels, 2.5 % and 0.60 % at 256). Roughness 0.2 is not
-    asserted: at 256 texels and 21 levels it stays 2.5 % off on studio (interior 0.87 %, courtyard 0.21 %), the
-    first sum alone as far off, so the chain itself (its filtered samples near the softboxes) holds it."""
+    so that 262144 samples take seconds. What each knob was worth, measured (mean |error|, worst map): 65536
+    samples left 2.53 % at 0.2 on studio (262144: 0.95 %), the views whose
+    lobe is dark with a softbox in its tail, where a filtered sample's lod is high; 16384 samples left 1.71 %
+    at 0.9 on night (65536: 0.31 %, 262144: 0.22 %), the sun and lamps being undersampled; 12 levels (a step of
+    1/11) left 12.9 % at 0.2 and 3.1 % at 0.35 on studio, roughness between levels being a blend of two other
+    lobes. Sums of so many samples would drift low by float32 rounding were they not compensated
+    (:data:`realtime_model.split_sum.COMPENSATED_SAMPLES`: studio's first sum at 0.2 and 2^22 plain samples
+    came out 0.8 % low at every view)."""
     import dataclasses
 
     from realtime_model import pipeline as P
@@ -158,7 +160,7 @@ def test_at_its_accurate_end_the_technique_converges_to_the_split_sum_limit(name
     pre = dataclasses.replace(pre, prefiltered=P.prefilter(pre.dp, st, near=R), settings=st)
     y = np.array([0.2126, 0.7152, 0.0722])
     c = (0.9, 0.9, 0.9)
-    for r in (0.35, 0.45, 0.6, 0.75, 0.9):
+    for r in (0.2, 0.35, 0.45, 0.6, 0.75, 0.9):
         first = exact_first_sums(env, R, r, supersample=2)
         errs = []
         for wo, f in zip(wos, first):

@@ -145,3 +145,20 @@ def test_a_points_specular_has_the_same_bits_on_any_thread_count_and_every_run()
     finally:
         dr.set_thread_count(before)
     assert len(got) == 1, got
+
+
+def test_sums_of_many_samples_keep_float32_precision(monkeypatch):
+    """From :data:`COMPENSATED_SAMPLES` on, a point's sum over N samples is the exact sum to float32 precision:
+    here the Hammersley set's u1 = k/N and u2 (a permutation of the same values), each summing to (N - 1)/2
+    exactly. A plain float32 sum drops each term below half an ulp of the sum so far, and is checked to."""
+    from realtime_model._dr import dr
+    n_pts, N = 16, 1 << 20
+    want = (N - 1) / 2.0
+
+    def sums():
+        got = ss._sample_sums(n_pts, N, "hammersley", lambda u1, u2: (u1, u2), (dr.zeros(Float, n_pts),) * 2)
+        return [np.asarray(g, np.float64) for g in got]
+    for s in sums():
+        np.testing.assert_allclose(s, want, rtol=1e-6)
+    monkeypatch.setattr(ss, "COMPENSATED_SAMPLES", 2 * N)  # the plain sum
+    assert max(np.max(np.abs(s / want - 1)) for s in sums()) > 1e-5
