@@ -71,25 +71,39 @@ class ResamplingOperator:
 
     def device(self) -> tuple:
         """The operator as the kernel reads it (made once): ``(K, ell_src, ell_weight, rem_start, rem_src,
-        rem_weight)``. Each row's first ``K`` entries are stored entry-major (entry ``j`` of row ``t`` at
-        ``j * rows + t``, rows with fewer padded with weight 0), so that the lanes of a packet read
-        neighbouring addresses and the ``K`` steps unroll; the rest of a long row (near the map's poles) stays
-        in CSR form, ``rem_*``, for a loop. ``K`` is the median row length (it measured fastest)."""
+        rem_weight, row)``. Lane ``i`` computes row ``row[i]``: the lanes take the rows in the order of the
+        source texel in the middle of each row (stable), so that the lanes of a packet, and the packets one
+        after the other, read neighbouring texels of the map (at 2048 x 1024 and 256^2 from 16^2 lookups,
+        six alternating runs on 2 cores: a median of 26.5 ms per frame in the rows' own order, 24.3 ms in this
+        one; the same values to the bit, each row being summed in its own order). Each lane's first ``K``
+        entries are stored entry-major (entry ``j`` of lane ``i`` at ``j * rows + i``, shorter rows padded
+        with weight 0), so that the lanes of a packet read neighbouring addresses and the ``K`` steps
+        unroll; the rest of a long row (near the map's poles) stays in CSR form, ``rem_*``, for a loop. ``K``
+        is the median row length (it measured fastest)."""
         if not self._device:
-            counts = np.diff(self.row_start.astype(np.int64))
-            K = int(max(1, np.percentile(counts, 50))) if len(counts) else 1
+            counts_rows = np.diff(self.row_start.astype(np.int64))
             rows = self.rows
-            j = np.arange(self.nnz) - np.repeat(self.row_start[:-1].astype(np.int64), counts)
-            t = np.repeat(np.arange(rows), counts)
+            starts_rows = self.row_start[:-1].astype(np.int64)
+            if self.nnz:
+                mid = self.src[np.minimum(starts_rows + counts_rows // 2, self.nnz - 1)].astype(np.int64)
+                row = np.argsort(np.where(counts_rows > 0, mid, -1), kind="stable")
+            else:
+                row = np.arange(rows)
+            counts = counts_rows[row]
+            K = int(max(1, np.percentile(counts, 50))) if len(counts) else 1
+            j = np.arange(self.nnz) - np.repeat(np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+            lane = np.repeat(np.arange(rows), counts)
+            entry = np.repeat(starts_rows[row], counts) + j  # lane-major, each row's entries in its own order
             head = j < K
             ell_src = np.zeros(K * rows, np.uint32)
             ell_w = np.zeros(K * rows, np.float32)
-            ell_src[j[head] * rows + t[head]] = self.src[head]
-            ell_w[j[head] * rows + t[head]] = self.weight[head]
+            ell_src[j[head] * rows + lane[head]] = self.src[entry[head]]
+            ell_w[j[head] * rows + lane[head]] = self.weight[entry[head]]
             rem_counts = np.maximum(counts - K, 0)
             rem_start = np.concatenate([[0], np.cumsum(rem_counts)]).astype(np.uint32)
             self._device.extend([K, from_numpy(ell_src, UInt32), from_numpy(ell_w), from_numpy(rem_start, UInt32),
-                                 from_numpy(self.src[~head], UInt32), from_numpy(self.weight[~head])])
+                                 from_numpy(self.src[entry[~head]], UInt32), from_numpy(self.weight[entry[~head]]),
+                                 from_numpy(row.astype(np.uint32), UInt32)])
         return tuple(self._device)
 
     def to_arrays(self) -> dict:
@@ -181,7 +195,7 @@ def apply_operator(op: ResamplingOperator, env: _envmap.Equirect) -> list:
     if op.key[1:3] != (env.width, env.height) or op.key[6] != float(env.rotation_deg):
         raise ValueError(f"operator for a {op.key[1]}x{op.key[2]} map at {op.key[6]} deg, not for "
                          f"{env.width}x{env.height} at {env.rotation_deg} deg")
-    K, ell_src, ell_w, rem_start, rem_src, rem_w = op.device()
+    K, ell_src, ell_w, rem_start, rem_src, rem_w, row = op.device()
     rows = op.rows
     t = dr.arange(UInt32, rows)
     rgba = env.rgba
@@ -197,8 +211,10 @@ def apply_operator(op: ResamplingOperator, env: _envmap.Equirect) -> list:
 
     if dr.width(rem_src):
         _, acc = dr.while_loop((dr.gather(UInt32, rem_start, t), acc), lambda k, acc: k < end, body)
-    dr.eval(acc)  # evaluated here: traced into the scatters that pack it, it cost 3x as much
-    return [acc.x, acc.y, acc.z]
+    out = dr.zeros(Array4f, rows)
+    dr.scatter(out, acc, row)  # lane i computed row row[i]
+    dr.eval(out)  # evaluated here: traced into the scatters that pack it, it cost 3x as much
+    return [out.x, out.y, out.z]
 
 
 _MEMORY: dict = {}
