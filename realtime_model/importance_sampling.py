@@ -108,10 +108,16 @@ def _tangents(n):
     return Array3f(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), Array3f(b, sign + n.y * n.y * a, -n.y)
 
 
-def to_world(local, n):
-    """Express a local vector (frame with +Z = unit ``n``) in world coordinates (Duff et al. 2017)."""
-    t, s = _tangents(n)
+def to_world(local, n, frame=None):
+    """Express a local vector (frame with +Z = unit ``n``) in world coordinates (Duff et al. 2017); ``frame``: the
+    tangents of ``n`` from :func:`tangent_frame`, when they were computed once for many vectors."""
+    t, s = _tangents(n) if frame is None else frame
     return t * local.x + s * local.y + n * local.z
+
+
+def tangent_frame(n):
+    """The two unit tangents :func:`to_world` completes unit ``n`` with."""
+    return _tangents(n)
 
 
 def to_local(v, n):

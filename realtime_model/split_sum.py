@@ -37,12 +37,14 @@ References
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import dual_paraboloid as _dp
 from . import importance_sampling as _is
 from . import microfacet as _mf
-from ._dr import Array3f, Float, UInt32, dr, from_numpy, opaque
+from ._dr import Array3f, Array4f, Float, UInt32, dr, from_numpy, opaque
 from .microfacet import G1, G_separable, Lambda, roughness_to_alpha
 from .settings import LUT_G_TERMS  # the G terms the LUT can be built with
 
@@ -73,12 +75,13 @@ def _sample_points(k, pt, n_samples: int, sequence: str):
 COMPENSATED_SAMPLES = 4096
 
 
-def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tuple) -> tuple:
+def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tuple, by_index: bool = False) -> tuple:
     r"""Each shading point's sums over its samples :math:`k = 0, \dots, N-1`: one lane per point, a loop over k
     in the kernel.
 
     ``sample(u1, u2)`` gives sample k's terms (a tuple of arrays, one per sum) from its point set
-    (:func:`_sample_points`); ``init`` holds the zeros they are added to. Every lane adds its terms in the
+    (:func:`_sample_points`), or with ``by_index`` ``sample(k)`` from the index alone (where the caller reads
+    what the points give from a table); ``init`` holds the zeros they are added to. Every lane adds its terms in the
     order of k, so the sums have the same bits however drjit's CPU backend shares the lanes among its
     threads. (A lane per (point, sample), scatter-added into the point's sum, was summed in the order the
     threads took the lanes: drjit splits a small launch, a single point's 32 samples included, among its
@@ -91,10 +94,13 @@ def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tup
     whatever N is.
     """
     pt = dr.arange(UInt32, n_points)
+
+    def terms(k):
+        return sample(k) if by_index else sample(*_sample_points(k, pt, n_samples, sequence))
+
     if n_samples < COMPENSATED_SAMPLES:
         def body(k, *acc):
-            u1, u2 = _sample_points(k, pt, n_samples, sequence)
-            return (k + 1, *[a + t for a, t in zip(acc, sample(u1, u2))])
+            return (k + 1, *[a + t for a, t in zip(acc, terms(k))])
 
         out = dr.while_loop((dr.zeros(UInt32, n_points), *init), lambda k, *acc: k < n_samples, body)
         return tuple(out[1:])
@@ -102,8 +108,7 @@ def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tup
 
     def body_compensated(k, *state):  # Neumaier: c holds what each addition to s rounded away
         s, c = list(state[:m]), list(state[m:])
-        u1, u2 = _sample_points(k, pt, n_samples, sequence)
-        for i, t in enumerate(sample(u1, u2)):
+        for i, t in enumerate(terms(k)):
             s_new = s[i] + t
             lost = dr.select(dr.abs(s[i]) >= dr.abs(t), (s[i] - s_new) + t, (t - s_new) + s[i])
             s[i], c[i] = s_new, c[i] + lost
@@ -145,6 +150,21 @@ def prefiltered_radiance(dp: _dp.DualParaboloid, R, roughness, n_samples: int = 
     R = dr.normalize(Array3f(R))
     n = dr.width(R)
     a = roughness_to_alpha(Float(opaque(roughness)))
+    init = (dr.zeros(Array3f, n), dr.zeros(Float, n))
+    if sequence == "hammersley" and lod_formula in ("colbert_krivanek", "none") and dr.width(a) == 1:
+        # one roughness and n = v = R: sample k's half vector in R's frame and its pdf are the same at every point
+        table = _first_sum_samples(a, n_samples, dp.resolution, lod_bias, lod_formula)
+        frame = _is.tangent_frame(R)
+
+        def sample_k(k):
+            h = dr.gather(Array4f, table, k)
+            l = _is.reflect(R, _is.to_world(Array3f(h.x, h.y, h.z), R, frame))
+            lod = dr.maximum(h.w - dr.log2(1.0 + dr.abs(l.z)), 0.0) if lod_formula == "colbert_krivanek" else 0.0
+            w = dr.maximum(dr.dot(R, l), 0.0)
+            return _dp.lookup(dp, l, lod) * w, w
+
+        num, den = _sample_sums(n, n_samples, sequence, sample_k, init, by_index=True)
+        return num / dr.maximum(den, 1e-20)
 
     def sample(u1, u2):
         h_local = _is.sample_ggx_h(u1, u2, a)
@@ -154,8 +174,34 @@ def prefiltered_radiance(dp: _dp.DualParaboloid, R, roughness, n_samples: int = 
         w = dr.maximum(dr.dot(R, l), 0.0)
         return L * w, w
 
-    num, den = _sample_sums(n, n_samples, sequence, sample, (dr.zeros(Array3f, n), dr.zeros(Float, n)))
+    num, den = _sample_sums(n, n_samples, sequence, sample, init)
     return num / dr.maximum(den, 1e-20)
+
+
+def _first_sum_samples(alpha, n_samples: int, resolution: int, lod_bias: float, lod_formula: str):
+    r"""The first sum's samples in the frame of R (n = v = R), the same for every shading point: sample k's half
+    vector :math:`h_k` (Hammersley, :func:`realtime_model.importance_sampling.sample_ggx_h`) and the part of its
+    Colbert-Krivanek lod that does not depend on the point,
+
+    .. math:: c_k = \tfrac12\log_2\frac{1}{N\,p(l_k)} - \log_2\frac{2}{R} + b,
+              \qquad \mathrm{lod}_k = \max\left(c_k - \log_2(1 + |l_{k,z}|),\ 0\right)
+
+    (:func:`realtime_model.importance_sampling.lod_filtered` with the texel solid angle
+    :math:`(2/R)^2 (1 + |l_z|)^2` of :func:`realtime_model.dual_paraboloid.texel_solid_angle`), as a packed
+    ``(h_x, h_y, h_z, c_k)`` array of ``4 N`` floats, evaluated (one small kernel per call, ``alpha`` opaque)."""
+    k = dr.arange(UInt32, n_samples)
+    u1, u2 = _is.hammersley(k, n_samples)
+    h = _is.sample_ggx_h(u1, u2, alpha)
+    if lod_formula == "colbert_krivanek":
+        pdf = _is.pdf_ggx_l(h.z, h.z, alpha)
+        c = 0.5 * dr.log2(1.0 / (n_samples * dr.maximum(pdf, 1e-20))) - math.log2(2.0 / resolution) + lod_bias
+    else:
+        c = dr.zeros(Float, n_samples)
+    table = dr.zeros(Float, 4 * n_samples)
+    for i, v in enumerate((h.x, h.y, h.z, c)):
+        dr.scatter(table, v, 4 * k + i)
+    dr.eval(table)
+    return table
 
 
 def brdf_lut(size: int = LUT_SIZE, n_samples: int = LUT_SAMPLES, g_term: str = "separable") -> np.ndarray:

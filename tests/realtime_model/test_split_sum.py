@@ -114,7 +114,8 @@ def _random_dp(side=32):
 def test_a_points_samples_are_summed_in_its_own_lane():
     """The kernels of the first sum and of the filtered specular of 3 points at 32 samples are 3 lanes wide:
     no point's samples span lanes, which drjit's threads could take in either order (with a lane per sample,
-    scatter-added into its point's sum, a single point's value changed in its last bit now and then)."""
+    scatter-added into its point's sum, a single point's value changed in its last bit now and then). The one
+    other kernel, 32 lanes wide, is the first sum's table of its samples (one lane per sample, no sums)."""
     from realtime_model._dr import dr, vec3_from_numpy
     m = _random_dp()
     d = np.array([[0.3, -0.2, 0.93], [0.0, 0.6, 0.8], [-0.5, 0.1, 0.86]], np.float32)
@@ -124,7 +125,7 @@ def test_a_points_samples_are_summed_in_its_own_lane():
         with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
             dr.eval(f())
             sizes = {h["size"] for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT}
-        assert sizes and max(sizes) == 3, sizes
+        assert 3 in sizes and sizes <= {3, 32}, sizes
 
 
 def test_a_points_specular_has_the_same_bits_on_any_thread_count_and_every_run():
@@ -162,3 +163,22 @@ def test_sums_of_many_samples_keep_float32_precision(monkeypatch):
         np.testing.assert_allclose(s, want, rtol=1e-6)
     monkeypatch.setattr(ss, "COMPENSATED_SAMPLES", 2 * N)  # the plain sum
     assert max(np.max(np.abs(s / want - 1)) for s in sums()) > 1e-5
+
+
+@pytest.mark.parametrize("lod_formula", ["colbert_krivanek", "none"])
+def test_the_first_sums_table_of_samples_gives_the_samples_made_at_every_point(lod_formula):
+    """At one roughness the first sum reads its samples' half vectors and lods from a table made once
+    (:func:`_first_sum_samples`); with a roughness per point it makes them at every point, as the estimator is
+    written. The two agree to float32 rounding (the lod's logarithm is split in two)."""
+    from realtime_model._dr import dr, vec3_from_numpy
+    m = _random_dp(64)
+    rng = np.random.default_rng(11)
+    d = rng.normal(size=(500, 3))
+    d[:, 2] = np.abs(d[:, 2]) + 0.05
+    d = vec3_from_numpy((d / np.linalg.norm(d, axis=1, keepdims=True)).astype(np.float32))
+    for r in (0.05, 0.45, 0.9):
+        table = ss.prefiltered_radiance(m, d, r, 32, lod_formula=lod_formula)
+        made = ss.prefiltered_radiance(m, d, dr.full(Float, r, 500), 32, lod_formula=lod_formula)
+        a = np.stack([np.asarray(table[c]) for c in range(3)])
+        b = np.stack([np.asarray(made[c]) for c in range(3)])
+        np.testing.assert_allclose(a, b, rtol=2e-5, atol=0)
