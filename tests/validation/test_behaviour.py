@@ -52,11 +52,12 @@ The pin does not make every CPU give the same bits: on an Intel Xeon (Ice Lake s
 from the ones an AMD Zen 5 CPU had written, with the same code and library versions: the GT and real-time
 radiances by float32 rounding (at most 3.9e-6 relative), the exact reference by 2.7e-7
 (:func:`cross_cpu_tolerance`). So the platform that writes the values is recorded beside them
-(``behaviour_platform.json``: the CPU's model and the libraries); a run there must give every value exactly,
-and a run elsewhere every value within the measured cross-CPU rounding, with a margin of 5x and more, far below
-what a report prints. Written again on that Xeon, which the file records (values only; the Zen 5 values are
-within those tolerances of them). Written again when the first sum at one roughness took its samples' half vectors and
-lods from a table made once per call (:func:`realtime_model.split_sum._first_sum_samples`): the real-time
+(``behaviour_platform.json``: the CPU's model and instruction sets, and the libraries); a run there must give
+every value exactly, and a run elsewhere every value within the measured cross-CPU rounding, with a margin of
+5x and more, far below what a report prints. Written again on that Xeon, which the file records (values only;
+the Zen 5 values are within those tolerances of them). Written again when the first sum at one roughness took
+its samples' half vectors and lods from a table made once per call
+(:func:`realtime_model.split_sum._first_sum_samples`): the real-time
 specular moved by float32 rounding (at most 2.5e-7 relative), the ladder's small marginals derived from it by up
 to 7.4e-5 of their own size, the GT and the images not at all.
 """
@@ -88,14 +89,18 @@ def this_platform() -> dict:
     import drjit
     import mitsuba
     import numpy
-    model = platform.processor() or platform.machine()
+    import hashlib
+    model, flags = platform.processor() or platform.machine(), ""
     try:
-        model = next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                     if line.startswith("model name"))
+        info = Path("/proc/cpuinfo").read_text().splitlines()
+        model = next(line.split(":", 1)[1].strip() for line in info if line.startswith("model name"))
+        flags = next(line.split(":", 1)[1] for line in info if line.startswith("flags"))
     except (OSError, StopIteration):
         pass
-    return {"cpu": model, "cpus": os.cpu_count(), "drjit": drjit.__version__, "mitsuba": mitsuba.__version__,
-            "numpy": numpy.__version__, "llvm_target": "x86-64-v3"}
+    # a virtual machine's model name can be generic ("Intel Xeon Processor"): its instruction sets tell CPUs apart
+    flags_digest = hashlib.sha256(" ".join(sorted(flags.split())).encode()).hexdigest()[:16]
+    return {"cpu": model, "cpu_flags_sha256": flags_digest, "cpus": os.cpu_count(), "drjit": drjit.__version__,
+            "mitsuba": mitsuba.__version__, "numpy": numpy.__version__, "llvm_target": "x86-64-v3"}
 
 
 #: Keys whose values are in units of a standard error (z-scores and their statistics).
