@@ -37,8 +37,6 @@ References
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from . import dual_paraboloid as _dp
@@ -151,17 +149,16 @@ def prefiltered_radiance(dp: _dp.DualParaboloid, R, roughness, n_samples: int = 
     n = dr.width(R)
     a = roughness_to_alpha(Float(opaque(roughness)))
     init = (dr.zeros(Array3f, n), dr.zeros(Float, n))
-    if sequence == "hammersley" and lod_formula in ("colbert_krivanek", "none") and dr.width(a) == 1:
+    if sequence == "hammersley" and dr.width(a) == 1:
         # one roughness and n = v = R: sample k's half vector in R's frame and its pdf are the same at every point
-        table = _first_sum_samples(a, n_samples, dp.resolution, lod_bias, lod_formula)
+        table = _first_sum_samples(a, n_samples)
         frame = _is.tangent_frame(R)
 
         def sample_k(k):
             h = dr.gather(Array4f, table, k)
             l = _is.reflect(R, _is.to_world(Array3f(h.x, h.y, h.z), R, frame))
-            lod = dr.maximum(h.w - dr.log2(1.0 + dr.abs(l.z)), 0.0) if lod_formula == "colbert_krivanek" else 0.0
             w = dr.maximum(dr.dot(R, l), 0.0)
-            return _dp.lookup(dp, l, lod) * w, w
+            return _dp.lookup(dp, l, _sample_lod(dp, h.w, l, n_samples, lod_bias, lod_formula)) * w, w
 
         num, den = _sample_sums(n, n_samples, sequence, sample_k, init, by_index=True)
         return num / dr.maximum(den, 1e-20)
@@ -178,27 +175,17 @@ def prefiltered_radiance(dp: _dp.DualParaboloid, R, roughness, n_samples: int = 
     return num / dr.maximum(den, 1e-20)
 
 
-def _first_sum_samples(alpha, n_samples: int, resolution: int, lod_bias: float, lod_formula: str):
-    r"""The first sum's samples in the frame of R (n = v = R), the same for every shading point: sample k's half
-    vector :math:`h_k` (Hammersley, :func:`realtime_model.importance_sampling.sample_ggx_h`) and the part of its
-    Colbert-Krivanek lod that does not depend on the point,
-
-    .. math:: c_k = \tfrac12\log_2\frac{1}{N\,p(l_k)} - \log_2\frac{2}{R} + b,
-              \qquad \mathrm{lod}_k = \max\left(c_k - \log_2(1 + |l_{k,z}|),\ 0\right)
-
-    (:func:`realtime_model.importance_sampling.lod_filtered` with the texel solid angle
-    :math:`(2/R)^2 (1 + |l_z|)^2` of :func:`realtime_model.dual_paraboloid.texel_solid_angle`), as a packed
-    ``(h_x, h_y, h_z, c_k)`` array of ``4 N`` floats, evaluated (one small kernel per call, ``alpha`` opaque)."""
+def _first_sum_samples(alpha, n_samples: int):
+    """The first sum's samples in the frame of R (n = v = R), the same at every shading point of one roughness:
+    sample k's half vector :math:`h_k` (Hammersley, :func:`realtime_model.importance_sampling.sample_ggx_h`) and
+    the pdf of its direction, :math:`p(l_k) = D(h_k)/4`, as a packed ``(h_x, h_y, h_z, p)`` array of ``4 N``
+    floats, evaluated (one small kernel per call, ``alpha`` opaque)."""
     k = dr.arange(UInt32, n_samples)
     u1, u2 = _is.hammersley(k, n_samples)
     h = _is.sample_ggx_h(u1, u2, alpha)
-    if lod_formula == "colbert_krivanek":
-        pdf = _is.pdf_ggx_l(h.z, h.z, alpha)
-        c = 0.5 * dr.log2(1.0 / (n_samples * dr.maximum(pdf, 1e-20))) - math.log2(2.0 / resolution) + lod_bias
-    else:
-        c = dr.zeros(Float, n_samples)
+    pdf = _is.pdf_ggx_l(h.z, h.z, alpha)
     table = dr.zeros(Float, 4 * n_samples)
-    for i, v in enumerate((h.x, h.y, h.z, c)):
+    for i, v in enumerate((h.x, h.y, h.z, pdf)):
         dr.scatter(table, v, 4 * k + i)
     dr.eval(table)
     return table

@@ -167,9 +167,9 @@ def test_sums_of_many_samples_keep_float32_precision(monkeypatch):
 
 @pytest.mark.parametrize("lod_formula", ["colbert_krivanek", "none"])
 def test_the_first_sums_table_of_samples_gives_the_samples_made_at_every_point(lod_formula):
-    """At one roughness the first sum reads its samples' half vectors and lods from a table made once
+    """At one roughness the first sum reads its samples' half vectors and pdfs from a table made once
     (:func:`_first_sum_samples`); with a roughness per point it makes them at every point, as the estimator is
-    written. The two agree to float32 rounding (the lod's logarithm is split in two)."""
+    written. The two give the same bits (the same operations, in another kernel)."""
     from realtime_model._dr import dr, vec3_from_numpy
     m = _random_dp(64)
     rng = np.random.default_rng(11)
@@ -181,4 +181,4 @@ def test_the_first_sums_table_of_samples_gives_the_samples_made_at_every_point(l
         made = ss.prefiltered_radiance(m, d, dr.full(Float, r, 500), 32, lod_formula=lod_formula)
         a = np.stack([np.asarray(table[c]) for c in range(3)])
         b = np.stack([np.asarray(made[c]) for c in range(3)])
-        np.testing.assert_allclose(a, b, rtol=2e-5, atol=0)
+        assert np.array_equal(a, b), np.max(np.abs(a - b) / np.abs(b))

@@ -55,11 +55,9 @@ radiances by float32 rounding (at most 3.9e-6 relative), the exact reference by 
 (``behaviour_platform.json``: the CPU's model and instruction sets, and the libraries); a run there must give
 every value exactly, and a run elsewhere every value within the measured cross-CPU rounding, with a margin of
 5x and more, far below what a report prints. Written again on that Xeon, which the file records (values only;
-the Zen 5 values are within those tolerances of them). Written again when the first sum at one roughness took
-its samples' half vectors and lods from a table made once per call
-(:func:`realtime_model.split_sum._first_sum_samples`): the real-time
-specular moved by float32 rounding (at most 2.5e-7 relative), the ladder's small marginals derived from it by up
-to 7.4e-5 of their own size, the GT and the images not at all.
+the Zen 5 values are within those tolerances of them). The first sum at one roughness reads its samples' half
+vectors and pdfs from a table made once per call (:func:`realtime_model.split_sum._first_sum_samples`): the same
+bits as before, nothing written again.
 """
 import json
 import math

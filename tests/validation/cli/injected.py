@@ -14,12 +14,9 @@ from realtime_model import split_sum as _ss
 from realtime_model._dr import dr
 
 
-def _lod_bias_off_by_one(mp):  # in both places a filtered sample's lod is made: per sample, and the first sum's table
+def _lod_bias_off_by_one(mp):
     orig = _ss._sample_lod
     mp.setattr(_ss, "_sample_lod", lambda dp, pdf, l, n, bias, formula: orig(dp, pdf, l, n, bias + 1.0, formula))
-    orig_table = _ss._first_sum_samples
-    mp.setattr(_ss, "_first_sum_samples", lambda alpha, n, res, bias, formula: orig_table(alpha, n, res, bias + 1.0,
-                                                                                         formula))
 
 
 def _lut_axes_swapped(mp):
