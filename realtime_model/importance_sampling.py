@@ -100,7 +100,7 @@ def reflect(v, h):
     return 2.0 * dr.dot(v, h) * h - v
 
 
-def _tangents(n):
+def tangent_frame(n):
     """Two unit tangents completing unit ``n`` to an orthonormal frame (Duff et al. 2017)."""
     sign = dr.select(n.z >= 0, 1.0, -1.0)
     a = -1.0 / (sign + n.z)
@@ -111,18 +111,13 @@ def _tangents(n):
 def to_world(local, n, frame=None):
     """Express a local vector (frame with +Z = unit ``n``) in world coordinates (Duff et al. 2017); ``frame``: the
     tangents of ``n`` from :func:`tangent_frame`, when they were computed once for many vectors."""
-    t, s = _tangents(n) if frame is None else frame
+    t, s = tangent_frame(n) if frame is None else frame
     return t * local.x + s * local.y + n * local.z
-
-
-def tangent_frame(n):
-    """The two unit tangents :func:`to_world` completes unit ``n`` with."""
-    return _tangents(n)
 
 
 def to_local(v, n):
     """Inverse of :func:`to_world`: world vector ``v`` in the frame with +Z = unit ``n``."""
-    t, s = _tangents(n)
+    t, s = tangent_frame(n)
     return Array3f(dr.dot(v, t), dr.dot(v, s), dr.dot(v, n))
 
 

@@ -112,7 +112,7 @@ def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tup
             s[i], c[i] = s_new, c[i] + lost
         return (k + 1, *s, *c)
 
-    zeros = tuple(type(a)(a) * 0.0 for a in init)
+    zeros = tuple(dr.zeros(type(a), dr.width(a)) for a in init)
     out = dr.while_loop((dr.zeros(UInt32, n_points), *init, *zeros), lambda k, *state: k < n_samples,
                         body_compensated)
     return tuple(s + c for s, c in zip(out[1:1 + m], out[1 + m:]))

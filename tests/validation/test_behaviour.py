@@ -59,6 +59,7 @@ the Zen 5 values are within those tolerances of them). The first sum at one roug
 vectors and pdfs from a table made once per call (:func:`realtime_model.split_sum._first_sum_samples`): the same
 bits as before, nothing written again.
 """
+import hashlib
 import json
 import math
 import os
@@ -77,17 +78,17 @@ NOT_COMPARED = {"seconds", "started", "finished", "precompute_seconds", "precomp
                 "versions", "schema_version", "kernels"}
 
 
-#: Where the fixture's values were written: the CPU and the libraries (``behaviour_platform.json``). On that
+#: Where the fixture's values were written: the CPU and the libraries (:func:`this_platform`). On that
 #: platform every value must come back exactly; on another, within :func:`cross_cpu_tolerance`.
 PLATFORM_FILE = FIXTURES / "behaviour_platform.json"
 
 
 def this_platform() -> dict:
-    """What the values' last bits depend on besides the code: the CPU's model and the library versions."""
+    """What the values' last bits depend on besides the code: the CPU's model and instruction sets (a digest of its
+    flags), and the library versions."""
     import drjit
     import mitsuba
     import numpy
-    import hashlib
     model, flags = platform.processor() or platform.machine(), ""
     try:
         info = Path("/proc/cpuinfo").read_text().splitlines()
