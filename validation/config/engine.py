@@ -89,7 +89,11 @@ def load_envmap_engine(e: dict, f, k: str) -> EngineData | None:
 
 
 def load_engine_lut(settings: dict, f) -> tuple[dict, EngineLUT | None]:
-    """``[settings]`` without ``lut.file`` and ``lut.axes``, and the engine LUT they name (read and checked)."""
+    """``[settings]`` without ``lut.file`` and ``lut.axes``, and the engine LUT they name (read and checked).
+
+    A ``settings`` that is not a table is returned as it is, for :func:`.options.load_settings` to refuse."""
+    if not isinstance(settings, dict):
+        return settings, None
     lut = settings.get("lut")
     if not isinstance(lut, dict) or ("file" not in lut and "axes" not in lut):
         return settings, None

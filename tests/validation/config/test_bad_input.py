@@ -100,6 +100,9 @@ def test_bad_pixels_are_clamped_only_behind_the_flag(tmp_path, capsys, good_suit
     (("theta_deg = [0, 60]", "theta_deg = []"), ["sweep.theta_deg", "non-empty"]),
     (("spp = 8", "spp = [8"), ["not valid TOML", "line"]),
     (("metallic = 0.0", "metallic = 0.0\nphysical = { conductor = \"Unobtainium\" }"), ["materials[0].physical.conductor"]),
+    # a top-level table given as another value (the engine-LUT keys of [settings] were read before it was checked)
+    *[(("spp = 8", f"spp = 8\n{key} = {v}"), [f"{key}: expected a table [{key}]"])
+      for key in ("settings", "images", "gate") for v in ("[]", "1", '"x"')],
 ])
 def test_bad_suites(tmp_path, capsys, good_suite, edit, needles):
     rc, err, suite = _run(tmp_path, capsys, good_suite(str(_good_env(tmp_path)), edit))
