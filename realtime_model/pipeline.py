@@ -207,6 +207,13 @@ def shade_plane_terms(pre: Precomputed, material: Material, wo, lights=(), p=Non
                        float(material.metallic), lights, p, material.specular)
 
 
+def _direction(v):
+    """``v`` normalised, and whether that is a direction: a zero vector (a camera ray that missed the decor),
+    a NaN or an infinite one is not, and every index a lookup made from it would be NaN's, read anywhere."""
+    u = dr.normalize(Array3f(v))
+    return u, dr.isfinite(u.x) & dr.isfinite(u.y) & dr.isfinite(u.z)
+
+
 def shade_terms(pre: Precomputed, n, wo, base_color, roughness, metallic, lights=(), p=None,
                 specular_lobe=True) -> dict:
     """The shader at general shading points: per-lane normal ``n``, view ``wo``, material parameters.
@@ -215,15 +222,21 @@ def shade_terms(pre: Precomputed, n, wo, base_color, roughness, metallic, lights
     ``n`` is the shading normal (a normal map's), or None for the plane's +Z (the lights then take the
     plane's own frame, :func:`realtime_model.lights.radiance_from_light`); ``p`` the world positions (for
     the lights); ``specular_lobe`` False for a Lambertian material. Returns ``diffuse``, ``specular``,
-    ``lights`` (Array3f), zero where the view is below the shading normal.
+    ``lights`` (Array3f), zero where the view is below the shading normal, and where ``n`` or ``wo`` is no
+    direction (zero, NaN or infinite: such a lane is shaded at +Z, so that its lookups read inside their
+    textures, and its terms are set to 0).
 
     Only the stages the material needs run (:func:`material_stages`): no SH for a uniform pure metal
     (``metallic`` the number 1), no dual paraboloid or LUT without a specular lobe; their terms are 0.
     """
     s = pre.settings
     plane = n is None
-    n = Array3f(0.0, 0.0, 1.0) if plane else dr.normalize(Array3f(n))
-    wo = dr.normalize(Array3f(wo))
+    z = Array3f(0.0, 0.0, 1.0)
+    wo, ok = _direction(wo)
+    if not plane:
+        n, ok_n = _direction(n)
+        ok = ok & ok_n
+    n, wo = (z if plane else dr.select(ok, n, z)), dr.select(ok, wo, z)
     width = dr.width(wo)
     # uniform parameters are opaque kernel inputs (one kernel for every material), per-lane ones Floats
     c = Array3f(opaque(base_color))
@@ -244,7 +257,7 @@ def shade_terms(pre: Precomputed, n, wo, base_color, roughness, metallic, lights
         p = Array3f(0.0, 0.0, 0.0) if p is None else Array3f(p)
         for light in lights:
             L_l = L_l + _lights.radiance_from_light(light, p, wo, c, r, m, None if plane else n, specular_lobe)
-    above = dr.dot(wo, n) > 0
+    above = ok & (dr.dot(wo, n) > 0)
     return {"diffuse": dr.select(above, L_d, 0.0), "specular": dr.select(above, L_s, 0.0),
             "lights": dr.select(above, L_l, 0.0)}
 

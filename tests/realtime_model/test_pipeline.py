@@ -116,3 +116,35 @@ def test_one_kernel_serves_every_spot_light(pre):
     first = hashes(SpotLight((0.4, -0.3, 0.6), (0.0, 0.0, 0.0), (6.0, 5.5, 4.5), 25.0, 18.0))
     later = hashes(SpotLight((-0.2, 0.5, 0.3), (0.1, 0.0, 0.0), (1.0, 2.0, 3.0), 40.0, None))
     assert first and later <= first, (first, later)
+
+
+@pytest.mark.parametrize("method,storage", [("fis_dp", "dp"), ("prefiltered", "dp"), ("prefiltered", "cube")])
+def test_lanes_without_a_direction_read_nothing_outside_the_textures_and_shade_to_zero(equirect, capfd, method,
+                                                                                      storage):
+    """A normal or view that is no direction (zero: a camera ray that missed the decor; NaN; infinite) made the
+    lookups' indices from NaN, which read anywhere in memory (a segmentation fault now and then). drjit's debug
+    mode checks every gather's index: none may be out of bounds, such lanes shade to 0, and the other lanes
+    keep their bits."""
+    s = P.RealtimeSettings().with_overrides({"dp.resolution": 32, "specular.method": method,
+                                             "specular.storage": storage, "specular.prefilter_samples": 16})
+    pre = P.precompute(equirect("interior"), s)
+    rng = np.random.default_rng(7)
+    good_n, good_wo = _rand_dirs(rng, 6), _rand_dirs(rng, 6)
+    bad = np.array([[0.0, 0.0, 0.0], [np.nan, 0.0, 1.0], [np.inf, 0.0, 1.0], [1e-30, 0.0, 0.0]])
+    n = np.concatenate([good_n, bad, good_n[:4]])
+    wo = np.concatenate([good_wo, good_wo[:4], bad])
+    r = Float(rng.uniform(0.05, 0.9, 14).astype(np.float32))
+    lights = (SpotLight((0.3, 0.2, 0.6), (0.0, 0.0, 0.0), (3.0, 3.0, 3.0), 25.0),)
+    capfd.readouterr()
+    dr.set_flag(dr.JitFlag.Debug, True)
+    try:
+        t = P.shade_terms(pre, _A(n), _A(wo), Array3f(0.5, 0.4, 0.3), r, 0.3, lights)
+        out = {k: np.asarray(v) for k, v in t.items()}
+    finally:
+        dr.set_flag(dr.JitFlag.Debug, False)
+    log = capfd.readouterr().err
+    assert "out-of-bounds" not in log, log[:400]
+    ref = P.shade_terms(pre, _A(good_n), _A(good_wo), Array3f(0.5, 0.4, 0.3), Float(np.asarray(r)[:6]), 0.3, lights)
+    for k, v in out.items():
+        assert np.all(v[:, 6:] == 0.0), (k, v[:, 6:])
+        np.testing.assert_array_equal(v[:, :6], np.asarray(ref[k]))
