@@ -158,6 +158,7 @@ def run_image_case(case: ImageCase, screen: Screen, width_px: int, spp: int, see
 
 def image_stages(case: ImageCase, req, pre) -> dict:
     """What an image case ran: the precomputed stages (all of them: its decor is textured), the lights where
-    the view or the map has any, and the normal-map path (every decor has a normal map; a flat one's is +Z
-    everywhere); its GT's BSDF."""
-    return {"model": list(pre.stages) + (["lights"] if req.lights else []) + ["normal_map"], "gt_bsdf": "decor_ggx"}
+    the view or the map has any, and the normal-map path unless the decor is flat
+    (:attr:`validation.io.maps.DecorMaps.flat`); its GT's BSDF."""
+    return {"model": list(pre.stages) + (["lights"] if req.lights else [])
+            + ([] if case.decor.flat else ["normal_map"]), "gt_bsdf": "decor_ggx"}

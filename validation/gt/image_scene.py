@@ -70,7 +70,8 @@ class ImageRender:
         for a in (self.decor.base_color, self.decor.roughness, self.decor.metallic, self.decor.normal):
             h.update(np.ascontiguousarray(a, np.float32).tobytes())
         s = self.screen
-        return {"kind": "image", "decor": h.hexdigest(), "repeat": list(self.decor.repeat_m),
+        return {"kind": "image", "decor": h.hexdigest(), **({"normal_map": False} if self.decor.flat else {}),
+                "repeat": list(self.decor.repeat_m),
                 "envmap": file_digest(self.envmap), "rotation_deg": float(self.rotation_deg),
                 "clamp_bad_pixels": bool(self.clamp_bad_pixels), "lights": list(self.lights),
                 "screen": [list(map(float, p)) for p in (s.pa, s.pb, s.pc)], "eye": list(map(float, self.eye)),
@@ -88,6 +89,8 @@ def texture_dicts(maps: DecorMaps, table_size) -> dict:
     """Mitsuba ``bitmap`` textures of the maps, repeated over the table (u along +X, v along +Y).
 
     ``alpha`` (GGX alpha = max(roughness^2, ALPHA_MIN), per texel) is there for the physical counterpart.
+    A flat decor (:attr:`validation.io.maps.DecorMaps.flat`) has no ``normal_map``: both sides then shade
+    at the surface's normal, and the physical counterpart is not wrapped in Mitsuba's ``normalmap``.
     """
     T = mi.ScalarTransform4f
     uv = T().scale([table_size[0] / maps.repeat_m[0], table_size[1] / maps.repeat_m[1], 1.0])
@@ -96,9 +99,11 @@ def texture_dicts(maps: DecorMaps, table_size) -> dict:
         a = np.ascontiguousarray(a if a.ndim == 3 else a[..., None], np.float32)
         return {"type": "bitmap", "bitmap": mi.Bitmap(a), "raw": True, "filter_type": "bilinear",
                 "wrap_mode": "repeat", "to_uv": uv}
-    return {"base_color": tex(maps.base_color), "roughness": tex(maps.roughness), "metallic": tex(maps.metallic),
-            "normal_map": tex((maps.normal + 1.0) * 0.5),
-            "alpha": tex(np.maximum(maps.roughness.astype(np.float64) ** 2, ALPHA_MIN))}
+    out = {"base_color": tex(maps.base_color), "roughness": tex(maps.roughness), "metallic": tex(maps.metallic),
+           "alpha": tex(np.maximum(maps.roughness.astype(np.float64) ** 2, ALPHA_MIN))}
+    if not maps.flat:
+        out["normal_map"] = tex((maps.normal + 1.0) * 0.5)
+    return out
 
 
 def scene_dict(r: ImageRender, integrator: dict, textures: dict, bsdf: dict | None = None) -> dict:
@@ -113,7 +118,7 @@ def scene_dict(r: ImageRender, integrator: dict, textures: dict, bsdf: dict | No
              "sensor": sensor_dict(screen, r.eye, r.width_px, r.spp, r.seed),
              "emitter": envmap_dict(r.envmap, r.rotation_deg, r.clamp_bad_pixels, r.ldr),
              "decor": {"type": "rectangle", "to_world": mi.ScalarTransform4f(to_world),
-                       "bsdf": bsdf or {"type": "decor_ggx", **{k: textures[k] for k in MODEL_TEXTURES}}}}
+                       "bsdf": bsdf or {"type": "decor_ggx", **{k: textures[k] for k in MODEL_TEXTURES if k in textures}}}}
     for i, light in enumerate(r.lights):
         scene[f"light_{i}"] = light_dict(light)
     return scene
@@ -129,6 +134,8 @@ def physical_bsdf_dict(textures: dict, conductor: str | None, metallic_max: floa
             raise ValueError("a decor with metal needs a conductor for its physical counterpart")
         metal = {"type": "roughconductor", "distribution": "ggx", "material": conductor, "alpha": textures["alpha"]}
         inner = {"type": "blendbsdf", "weight": textures["metallic"], "bsdf_0": dielectric, "bsdf_1": metal}
+    if "normal_map" not in textures:
+        return inner
     return {"type": "normalmap", "normalmap": textures["normal_map"], "bsdf": inner}
 
 
@@ -152,5 +159,5 @@ def render_rt(r: ImageRender, pre) -> np.ndarray:
     """The real-time shader's image, through the same sensor, film and samples as :func:`render_gt`."""
     tex = texture_dicts(r.decor, r.screen.size)
     scene = load_scene(scene_dict(r, {"type": "decor_rt"}, tex))
-    scene.integrator().attach(pre, {k: load(tex[k]) for k in MODEL_TEXTURES}, r.lights)
+    scene.integrator().attach(pre, {k: load(tex[k]) for k in MODEL_TEXTURES if k in tex}, r.lights)
     return np.asarray(passes.render(scene, r.spp, r.seed), np.float64)[..., :3]

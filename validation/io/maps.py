@@ -47,6 +47,13 @@ class DecorMaps:
     def shape(self) -> tuple:
         return self.roughness.shape
 
+    @property
+    def flat(self) -> bool:
+        """Whether every texel's normal is the surface's own, +Z exactly: a decor without structure, which
+        its renders shade without a normal map."""
+        n = self.normal
+        return bool(np.all(n[..., 0] == 0) and np.all(n[..., 1] == 0) and np.all(n[..., 2] == 1))
+
 
 def normals_from_height(height_m: np.ndarray, repeat_m) -> np.ndarray:
     """Unit tangent-space normals of a periodic height field (metres), by central differences."""

@@ -92,6 +92,42 @@ spp = 16
 
 
 
+def test_a_flat_decor_is_shaded_without_a_normal_map_and_to_float_rounding_as_with_its_plus_z_one(write_exr,
+                                                                                                  monkeypatch):
+    """No normal-map texture on either side, no ``normalmap`` around the physical counterpart, no
+    ``normal_map`` stage; the images are those of the same decor through a normal map of +Z everywhere, to
+    float32 rounding (GT, real-time and physical counterpart, a metal one included)."""
+    from validation.cases.image import image_stages
+    from validation.io.maps import DecorMaps
+    path = write_exr(np.random.default_rng(4).uniform(0.2, 3.0, (32, 64, 3)).astype(np.float32))
+    env = EnvmapSpec("noise", path)
+    pre = RealtimeHarness(P.RealtimeSettings().with_overrides({"dp.resolution": 64})).precomputed(env)
+    screen = Screen.table(1.2, 0.7)
+    cases = [ImageCase(_uniform_decor((0.45, 0.30, 0.18), 0.35, 0.0), env, View("v", eye_at(50.0))),
+             ImageCase(_uniform_decor((0.9, 0.8, 0.6), 0.3, 1.0), env, View("v", eye_at(80.0),
+                                                                            flashlight(70.0, 0.45, phi_deg=-60.0)))]
+    renders = [c.render(screen, 16, 4, 5, "Au" if c.decor.metallic.max() > 0 else None) for c in cases]
+    for c, r in zip(cases, renders):
+        assert c.decor.flat and not decor.procedural("wood_knot", 16).flat
+        tex = image_scene.texture_dicts(c.decor, screen.size)
+        assert "normal_map" not in tex and "normal_map" not in image_scene.scene_dict(r, {}, tex)["decor"]["bsdf"]
+        assert image_scene.physical_bsdf_dict(tex, r.conductor, float(c.decor.metallic.max()))["type"] != "normalmap"
+        assert "normal_map" not in image_stages(c, r, pre)["model"]
+        assert r.key_doc()["normal_map"] is False
+
+    def images():
+        return [(image_scene.render_gt(r)["gt"], image_scene.render_rt(r, pre),
+                 image_scene.render_gt(r.as_physical())["gt"]) for r in renders]
+    flat = images()
+    monkeypatch.setattr(DecorMaps, "flat", property(lambda self: False))
+    assert "normal_map" in image_stages(cases[0], renders[0], pre)["model"]
+    mapped = images()
+    for a, b in zip(flat, mapped):
+        for x, y in zip(a, b):
+            assert not np.array_equal(x, np.zeros_like(x))
+            np.testing.assert_allclose(x, y, rtol=2e-5, atol=1e-7)
+
+
 def test_physical_counterpart_of_a_metal_decor_needs_its_conductor():
     from validation.gt.image_scene import physical_bsdf_dict, texture_dicts
     tex = texture_dicts(decor.procedural("rusted_metal", 16), (1.2, 0.7))
@@ -161,7 +197,8 @@ def test_image_gt_and_realtime_see_the_same_footprint_at_grazing_with_the_flashl
         if name == "rt":
             pre = RealtimeHarness(P.RealtimeSettings().with_overrides({"dp.resolution": 64})).precomputed(
                 EnvmapSpec("black", path))
-            scene.integrator().attach(pre, {k: load(tex[k]) for k in image_scene.MODEL_TEXTURES}, r.lights)
+            scene.integrator().attach(pre, {k: load(tex[k]) for k in image_scene.MODEL_TEXTURES if k in tex},
+                                    r.lights)
         sides[name] = luminance(np.array(mi.render(scene, spp=r.spp, seed=r.seed), np.float64)[..., :3])
     gt, rt = sides["gt"], sides["rt"]
     lit = gt > 1e-3 * gt.max()

@@ -29,3 +29,22 @@ def test_user_maps_folder(tmp_path):
     Image.fromarray(np.full((4, 4), 10, np.uint8)).save(tmp_path / "metallic.png")
     with pytest.raises(ValueError, match="different sizes"):
         maps.load_maps(tmp_path, "mine", (0.3, 0.3), {})
+
+
+def test_a_decor_is_flat_only_where_every_normal_is_the_surfaces_own(tmp_path):
+    """Flat: no normal or height map, or a height map without relief. An 8-bit normal map's (128, 128, 255)
+    decodes to a tilt of 0.3 degrees, so it is not flat."""
+    from PIL import Image
+    H, W = 8, 12
+    Image.fromarray(np.full((H, W, 3), 188, np.uint8)).save(tmp_path / "base_color.png")
+    uniform = {"roughness": 0.4, "metallic": 0.0}
+    assert maps.load_maps(tmp_path, "plain", (0.3, 0.3), uniform).flat
+    Image.fromarray(np.full((H, W), 77, np.uint8)).save(tmp_path / "height.png")
+    assert maps.load_maps(tmp_path, "level", (0.3, 0.3), uniform, height_scale_m=1e-3).flat
+    relief = np.full((H, W), 77, np.uint8)
+    relief[3, 5] = 80
+    Image.fromarray(relief).save(tmp_path / "height.png")
+    assert not maps.load_maps(tmp_path, "relief", (0.3, 0.3), uniform, height_scale_m=1e-3).flat
+    (tmp_path / "height.png").unlink()
+    Image.fromarray(np.full((H, W, 3), (128, 128, 255), np.uint8)).save(tmp_path / "normal.png")
+    assert not maps.load_maps(tmp_path, "eight_bit", (0.3, 0.3), uniform).flat
