@@ -118,7 +118,8 @@ def scene_dict(r: ImageRender, integrator: dict, textures: dict, bsdf: dict | No
              "sensor": sensor_dict(screen, r.eye, r.width_px, r.spp, r.seed),
              "emitter": envmap_dict(r.envmap, r.rotation_deg, r.clamp_bad_pixels, r.ldr),
              "decor": {"type": "rectangle", "to_world": mi.ScalarTransform4f(to_world),
-                       "bsdf": bsdf or {"type": "decor_ggx", **{k: textures[k] for k in MODEL_TEXTURES if k in textures}}}}
+                       "bsdf": bsdf or {"type": "decor_ggx",
+                                        **{k: textures[k] for k in MODEL_TEXTURES if k in textures}}}}
     for i, light in enumerate(r.lights):
         scene[f"light_{i}"] = light_dict(light)
     return scene
