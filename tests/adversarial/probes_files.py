@@ -37,6 +37,7 @@ import numpy as np
 import campaign
 from campaign import ENVMAPS, Probe, classify, command, probe_env  # noqa: F401
 from kit import MAT, exr, results_finite, suite
+from validation.records.results import SCHEMA_VERSION
 
 CLS = "files"
 #: RSS above which a probe's process is taken to read without end.
@@ -787,7 +788,9 @@ add(report("files-results-deep-nesting-in-object", lambda p: p.write_text(
     json.dumps(base_data())[:-1] + ', "resumed": ' + "[" * 100000 + "]" * 100000 + "}")))
 add(report("files-results-array", results_file(raw="[]")))
 add(report("files-results-null", results_file(raw="null")))
-for tag, v in (("0", 0), ("5", 5), ("string", "4"), ("true", True), ("null", None), ("float", 4.5), ("huge", 10 ** 30)):
+# "next": the version after this decorval's (a results file from a newer one); it was the literal 5 until 5 came
+for tag, v in (("0", 0), ("next", SCHEMA_VERSION + 1), ("string", "4"), ("true", True), ("null", None), ("float", 4.5),
+               ("huge", 10 ** 30)):
     add(report(f"files-results-schema-version-{tag}", results_file(setk("schema_version", v))))
 add(report("files-results-schema-version-missing", results_file(setk("schema_version", DEL))))
 add(report("files-results-empty-object", results_file(raw="{}")))
