@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -47,10 +48,11 @@ class DecorMaps:
     def shape(self) -> tuple:
         return self.roughness.shape
 
-    @property
+    @cached_property
     def flat(self) -> bool:
         """Whether every texel's normal is the surface's own, +Z exactly: a decor without structure, which
-        its renders shade without a normal map."""
+        its renders shade without a normal map. Read once per decor (a case asks it for each of its renders
+        and its cache keys, and a normal map may hold 2^26 texels)."""
         n = self.normal
         return bool(np.all(n[..., 0] == 0) and np.all(n[..., 1] == 0) and np.all(n[..., 2] == 1))
 
