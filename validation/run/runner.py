@@ -345,25 +345,34 @@ class SuiteRunner:
 
     def finish(self) -> None:
         """Stability checks, summaries, the GT noise check and study, the Pareto sweep, the techniques side by
-        side; NaN is an error."""
+        side; NaN is an error. Their kernels are counted under phases of their own (``stability``, ``gt_noise``,
+        ``pareto``, ``techniques``), the rest (summaries, stage costs) under ``finish``."""
         from ..cases.study import gt_noise_study
+        kernels = self.kernels
         if self.suite.stability:
             from ..cases.stability import run_checks
+            kernels.phase("stability")
             self.data["stability"] = [dataclasses.asdict(c) for c in run_checks()]
             _progress.stability_warning(self.data["stability"])
+        kernels.phase("finish")
         cases = self.data["cases"]
         self.data["summary"] = {**accuracy([c["error"]["rel"]["luminance"] for c in cases]),
                                 **self.angle.cost(self.suite.cases()[-1])}
         self.data["stage_costs"] = self.angle.stage_costs()
+        kernels.phase("gt_noise")
         self.data["gt_noise"] = {"check": gt_noise_check(cases, self.suite.spp),
                                  "study": gt_noise_study(self.suite, self.gt_cache)}
+        kernels.phase("finish")
         self.data["gt_check"] = gt_check_summary(cases)
         if self.suite.pareto:
             from .sweep import pareto_on_run
+            kernels.phase("pareto")
             self.data["pareto"] = pareto_on_run(self.suite, cases, self.progress, self.gt_cache)
         if self.suite.techniques and any(m.specular for m in self.suite.materials):
             from .sweep import techniques_on_run
+            kernels.phase("techniques")
             self.data["techniques"] = techniques_on_run(self.suite, cases, self.progress, self.gt_cache)
+        kernels.phase("finish")
         _progress.gt_noise_warning(self.data["gt_noise"]["check"])
         _progress.gt_check_warnings(self.data["gt_check"])
         self.data["finished"] = _now()

@@ -222,6 +222,10 @@ def test_pareto_sweep_in_the_run_report(tiny_suite, tmp_path):
     for k in ("mean_rel_error", "p95_rel_error", "max_rel_error"):
         assert same[k] == pytest.approx(data["summary"][k], rel=1e-4, abs=1e-7)
     assert "Speed–accuracy trade (Pareto)" in (out / "report.html").read_text()
+    # the sweep's kernels are counted apart from the cases' and the summaries', and the phases add up to the total
+    k = data["kernels"]
+    assert k["pareto"]["launches"] > 0 and k["cases"]["launches"] > 0 and "techniques" not in k
+    assert sum(v["launches"] for p, v in k.items() if p != "total") == k["total"]["launches"]
 
 
 def test_bad_pareto_key(tiny_suite, tmp_path, capsys):
