@@ -141,9 +141,10 @@ def build_operator(width: int, height: int, resolution: int, supersample: int, b
     counts, srcs, weights = [], [], []
     for a in range(0, n_tex, chunk):
         b = min(n_tex, a + chunk)
-        # one lane per (texel, sub-sample); the sub-sample's indices are arrays, so one kernel serves all
+        # one lane per (texel, sub-sample); the sub-sample's indices are arrays, and the chunk's first texel an
+        # opaque input, so one kernel serves every chunk (a literal made one kernel per chunk: 64 at 512^2)
         lane = dr.arange(UInt32, (b - a) * per)
-        tex = UInt32(a) + lane // per
+        tex = dr.opaque(UInt32, a) + lane // per
         k = lane % per
         d, J = _dp.subsample(tex, (k // sub, k % sub), R, sub, border)
         i00, i01, i10, i11, fx, fy = _envmap.texel_coords(width, height, rotation_deg, d)

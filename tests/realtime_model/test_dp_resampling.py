@@ -28,6 +28,22 @@ def test_operator_gives_the_lookups_level_0_to_float_rounding(res, sub, border, 
         assert np.all(np.abs(a - b) <= 2e-6 * np.maximum(np.abs(a), 1e-30) + 1e-7 * np.abs(a).max())
 
 
+def test_one_kernel_serves_every_chunk_of_the_build(monkeypatch):
+    """The build goes through the texels in chunks; a chunk's first texel is an opaque input, not a literal, so
+    every chunk runs the first one's kernel (a literal compiled one kernel per chunk: 64 at 512^2 and 16^2)."""
+    from realtime_model._dr import dr
+    env = _map()
+    whole = R.build_operator(env.width, env.height, 16, 4, True, 0.0)
+    monkeypatch.setattr(R, "BUILD_CHUNK_LOOKUPS", 4 * 16 * 64)  # 64 texels a chunk: 8 chunks
+    dr.kernel_history_clear()
+    with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+        op = R.build_operator(env.width, env.height, 16, 4, True, 0.0)
+        hist = [h for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT]
+    assert len(hist) == 8 and len({h["hash"] for h in hist}) == 1
+    for a, b in ((op.row_start, whole.row_start), (op.src, whole.src), (op.weight, whole.weight)):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_rows_are_normalised_and_merge_duplicate_taps():
     env = _map()
     op = R.build_operator(env.width, env.height, 16, 4, True, 0.0)
