@@ -92,6 +92,7 @@ def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tup
     whatever N is.
     """
     pt = dr.arange(UInt32, n_points)
+    N = dr.opaque(UInt32, n_samples)  # the loop's bound an input, not a literal: one kernel for every N
 
     def terms(k):
         return sample(k) if by_index else sample(*_sample_points(k, pt, n_samples, sequence))
@@ -100,7 +101,7 @@ def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tup
         def body(k, *acc):
             return (k + 1, *[a + t for a, t in zip(acc, terms(k))])
 
-        out = dr.while_loop((dr.zeros(UInt32, n_points), *init), lambda k, *acc: k < n_samples, body)
+        out = dr.while_loop((dr.zeros(UInt32, n_points), *init), lambda k, *acc: k < N, body)
         return tuple(out[1:])
     m = len(init)
 
@@ -113,7 +114,7 @@ def _sample_sums(n_points: int, n_samples: int, sequence: str, sample, init: tup
         return (k + 1, *s, *c)
 
     zeros = tuple(dr.zeros(type(a), dr.width(a)) for a in init)
-    out = dr.while_loop((dr.zeros(UInt32, n_points), *init, *zeros), lambda k, *state: k < n_samples,
+    out = dr.while_loop((dr.zeros(UInt32, n_points), *init, *zeros), lambda k, *state: k < N,
                         body_compensated)
     return tuple(s + c for s, c in zip(out[1:1 + m], out[1 + m:]))
 
@@ -319,4 +320,4 @@ def specular_filtered_is(dp: _dp.DualParaboloid, wo, base_color, roughness, meta
         return (L * F_Schlick(VoH, F0) * g_vis,)
 
     (total,) = _sample_sums(n, n_samples, sequence, sample, (dr.zeros(Array3f, n),))
-    return total / n_samples
+    return total / dr.opaque(Float, float(n_samples))  # an input, as the loop's N: one kernel for every N

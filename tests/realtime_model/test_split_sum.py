@@ -5,7 +5,8 @@ import pytest
 
 from realtime_model import dual_paraboloid as dp
 from realtime_model import envmap, split_sum as ss
-from realtime_model._dr import Array3f, Float
+from realtime_model import importance_sampling as isamp
+from realtime_model._dr import Array3f, Float, UInt32
 from validation.reference.quadrature import specular_albedo_quadrature as albedo_quadrature
 
 
@@ -126,6 +127,37 @@ def test_a_points_samples_are_summed_in_its_own_lane():
             dr.eval(f())
             sizes = {h["size"] for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT}
         assert 3 in sizes and sizes <= {3, 32}, sizes
+
+
+def test_one_kernel_serves_every_sample_count():
+    """The sample count N (the loop's bound, Hammersley's 1/N, the lod's N) and the lod bias are opaque kernel
+    inputs: the first sum and the filtered specular at another N and bias trace the kernels of the first (with N a
+    literal, each point of the quick suite's Pareto sweep compiled 13-17 kernels of its own), and 1/N is the
+    float32 a literal gives."""
+    from realtime_model._dr import dr, vec3_from_numpy
+    m = _random_dp()
+    d = np.array([[0.3, -0.2, 0.93], [0.0, 0.6, 0.8], [-0.5, 0.1, 0.86]], np.float32)
+
+    def run(n, bias):
+        dr.kernel_history_clear()
+        with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+            out = [ss.prefiltered_radiance(m, vec3_from_numpy(d), 0.45, n, bias),
+                   ss.specular_filtered_is(m, vec3_from_numpy(d * [-1, -1, 1]), (0.5, 0.4, 0.3), 0.45, 0.0, n,
+                                           bias),
+                   ss.prefiltered_radiance(m, vec3_from_numpy(d), 0.45, n, bias, "hammersley_rotated")]
+            dr.eval(out)
+            hashes = {h["hash"] for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT}
+        return [np.asarray(o) for o in out], hashes
+
+    _, first = run(32, 1.0)
+    for n, bias in ((8, 1.0), (128, 0.5), (5000, 1.0)):  # 5000: the compensated sums
+        got, hashes = run(n, bias)
+        if n < ss.COMPENSATED_SAMPLES:
+            assert hashes <= first, (n, hashes - first)
+        # the same values as the estimator written with N as a Python number (what a literal gives)
+        u1, u2 = isamp.hammersley(dr.arange(UInt32, n), n)
+        np.testing.assert_array_equal(np.asarray(u1), np.arange(n, dtype=np.float32) * np.float32(1.0 / n))
+        assert all(np.all(np.isfinite(g)) for g in got)
 
 
 def test_a_points_specular_has_the_same_bits_on_any_thread_count_and_every_run():
