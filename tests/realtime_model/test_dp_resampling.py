@@ -30,7 +30,8 @@ def test_operator_gives_the_lookups_level_0_to_float_rounding(res, sub, border, 
 
 def test_one_kernel_serves_every_chunk_of_the_build(monkeypatch):
     """The build goes through the texels in chunks; a chunk's first texel is an opaque input, not a literal, so
-    every chunk runs the first one's kernel (a literal compiled one kernel per chunk: 64 at 512^2 and 16^2)."""
+    every chunk runs the first one's kernel (a literal compiled one kernel per chunk: 64 for a 512^2 paraboloid at
+    16^2 supersampling)."""
     from realtime_model._dr import dr
     env = _map()
     whole = R.build_operator(env.width, env.height, 16, 4, True, 0.0)
