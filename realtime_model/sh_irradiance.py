@@ -188,7 +188,9 @@ def _sh_tables(width: int, height: int, rotation_deg: float, order: int):
         phi = 2.0 * math.pi * (np.arange(W) + 0.5) / W
         c, s = math.cos(math.radians(rotation_deg)), math.sin(math.radians(rotation_deg))
         az = np.arctan2(s * np.sin(phi) + c * np.cos(phi), c * np.sin(phi) - s * np.cos(phi))
-        cols = [Float(f(m * az).astype(np.float32)) for m in range(1, order) for f in (np.cos, np.sin)]
+        # through from_numpy: drjit reads numpy memory in place, and where numpy put a small array decided whether
+        # the tiles' 8-float reads were one packet or eight gathers, so the kernel hashed differently from run to run
+        cols = [from_numpy(f(m * az).astype(np.float32)) for m in range(1, order) for f in (np.cos, np.sin)]
         _SH_TABLES[key] = (from_numpy(rows), cols)
     return _SH_TABLES[key]
 

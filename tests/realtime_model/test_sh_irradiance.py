@@ -138,6 +138,29 @@ def test_fused_projection_is_the_same_on_any_thread_count(equirect):
         dr.set_thread_count(before)
 
 
+def test_projection_tables_are_aligned_so_its_kernel_is_the_same_in_every_run(monkeypatch):
+    """drjit reads numpy memory in place, and whether a tile's 8 texels of a column table were read as one packet
+    or as 8 gathers depended on where numpy had put the table: the projection's kernel hashed differently from
+    one run to the next and missed drjit's disk cache (the stability checks compiled it again in warm runs).
+    Every table is 64-byte aligned now (``realtime_model._dr.from_numpy``), and rebuilt tables trace the same
+    kernel."""
+    from realtime_model._dr import ALIGN, dr
+    rng = np.random.default_rng(5)
+    env = envmap.Equirect.from_array(rng.lognormal(0, 1, (16, 32, 3)).astype(np.float32))
+    hashes = set()
+    for k in range(4):
+        monkeypatch.setattr(sh, "_SH_TABLES", {})
+        junk = [np.empty(3 + 5 * k, np.float32) for _ in range(k)]  # other places for numpy's next arrays
+        rows, cols = sh._sh_tables(env.width, env.height, 0.0, 3)
+        assert all(np.asarray(t).ctypes.data % ALIGN == 0 for t in (rows, *cols))
+        dr.kernel_history_clear()
+        with dr.scoped_set_flag(dr.JitFlag.KernelHistory, True):
+            sh.sh_project(env, 3)
+            hashes |= {h["hash"] for h in dr.kernel_history() if h["type"] == dr.KernelType.JIT}
+        del junk
+    assert len(hashes) == 1, hashes
+
+
 @pytest.mark.parametrize("shape", [(32, 64), (30, 60), (25, 50), (13, 45), (4, 8)])
 def test_fused_projection_any_map_size(shape):
     """Packets of 8, 4, 2 and 1 texels, and a last row block shorter than the others."""
