@@ -222,3 +222,36 @@ def test_the_error_image_greys_what_the_gt_noise_explains_and_scales_the_rest_by
     assert (px[0] == GREY).all() and (px[3] == GREY).all()
     assert not (px[1] == px[2]).all()  # +12 % and +109 % look different
     assert px[1][0] > px[1][2] and px[4][2] > px[4][0]  # orange above the GT, purple below
+
+
+def test_a_texel_lands_where_the_conventions_put_it_on_the_table(write_exr):
+    """docs/conventions.md: the table is z = 0, centred at the origin, u along +X and v along +Y from its corner
+    (-w/2, -h/2), one repeat of the maps covers ``repeat_m``, and row 0 of a map is v = 0. Rays straight down onto
+    the image cases' decor (the scene both sides render) read, through its base-colour texture, the texel those
+    rules name, at points spread over the table and several repeats; the GT and the real-time images read the
+    same texture, so only this test would see a map flipped, shifted or scaled on the table."""
+    H, W = 6, 10
+    rng = np.random.default_rng(8)
+    base = rng.uniform(0.05, 0.95, (H, W, 3)).astype(np.float32)  # a distinct colour per texel
+    repeat = (0.25, 0.15)
+    maps = DecorMaps("probe", base, np.full((H, W), 0.5, np.float32), np.zeros((H, W), np.float32),
+                     np.broadcast_to(np.array([0, 0, 1], np.float32), (H, W, 3)).copy(), repeat)
+    env = EnvmapSpec("grey", write_exr(np.full((8, 16, 3), 0.5, np.float32)))
+    screen = Screen.table(1.2, 0.7)
+    r = ImageCase(maps, env, View("v", eye_at(30.0))).render(screen, 8, 1, 0)
+    tex = image_scene.texture_dicts(maps, screen.size)
+    scene = load(image_scene.scene_dict(r, {"type": "direct"}, tex))
+    base_tex = load({**tex["base_color"], "filter_type": "nearest"})
+    # texel centres, so that nearest and bilinear agree and no point is on a texel's edge
+    n = 64
+    i, j = rng.integers(0, H, n), rng.integers(0, W, n)
+    ku, kv = rng.integers(0, int(1.2 / repeat[0]), n), rng.integers(0, int(0.7 / repeat[1]), n)
+    x = -0.6 + (ku + (j + 0.5) / W) * repeat[0]
+    y = -0.35 + (kv + (i + 0.5) / H) * repeat[1]
+    rays = mi.Ray3f(mi.Point3f(mi.Float(x.astype(np.float32)), mi.Float(y.astype(np.float32)), 1.0),
+                    mi.Vector3f(0.0, 0.0, -1.0))
+    si = scene.ray_intersect(rays)
+    assert np.all(np.asarray(si.is_valid()))
+    np.testing.assert_allclose(np.asarray(si.p.x), x, atol=1e-6)
+    got = np.asarray(base_tex.eval(si)).T  # (3, n) -> (n, 3)
+    np.testing.assert_allclose(got, base[i, j], rtol=1e-6, atol=1e-7)
