@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 
-from ._dr import Array3f, Float, UInt32, dr
+from ._dr import Array3f, Float, UInt32, dr, opaque
 from .microfacet import D, G1
 
 #: Lod bias of Colbert & Krivanek (2007), eq. 13: "+1" to smooth aliasing.
@@ -42,7 +42,7 @@ def hash_to_unit(i):
 def hammersley(i, n: int):
     r"""Hammersley point :math:`(i/N, \Phi_2(i))` (Colbert & Krivanek 2007, sec. 20.4). :math:`1/N` is an opaque
     kernel input (the same float32 as a literal): one kernel serves every sample count."""
-    return Float(UInt32(i)) * dr.opaque(Float, 1.0 / n), radical_inverse_vdc(i)
+    return Float(UInt32(i)) * opaque(1.0 / n), radical_inverse_vdc(i)
 
 
 def sample_ggx_h(u1, u2, alpha):
@@ -131,5 +131,5 @@ def lod_filtered(pdf, n_samples: int, texel_solid_angle, bias: float = LOD_BIAS)
     .. math:: \mathrm{lod} = \max\left(\tfrac12\log_2\frac{\Omega_s}{\Omega_p} + b,\ 0\right)
     """
     # N and b are opaque kernel inputs (the same float32 values as literals): one kernel serves every setting
-    omega_s = 1.0 / (dr.opaque(Float, float(n_samples)) * dr.maximum(pdf, 1e-20))
-    return dr.maximum(0.5 * dr.log2(omega_s / texel_solid_angle) + dr.opaque(Float, float(bias)), 0.0)
+    omega_s = 1.0 / (opaque(float(n_samples)) * dr.maximum(pdf, 1e-20))
+    return dr.maximum(0.5 * dr.log2(omega_s / texel_solid_angle) + opaque(float(bias)), 0.0)

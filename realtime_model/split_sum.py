@@ -320,4 +320,4 @@ def specular_filtered_is(dp: _dp.DualParaboloid, wo, base_color, roughness, meta
         return (L * F_Schlick(VoH, F0) * g_vis,)
 
     (total,) = _sample_sums(n, n_samples, sequence, sample, (dr.zeros(Array3f, n),))
-    return total / dr.opaque(Float, float(n_samples))  # an input, as the loop's N: one kernel for every N
+    return total / opaque(float(n_samples))  # an input, as the loop's N: one kernel for every N
