@@ -9,11 +9,17 @@
   cuda``; the GT side stays on the CPU variant and is not used there.
 
 ``DECORVAL_LLVM_TARGET`` (read once, likewise) picks the instructions drjit's CPU backend compiles
-for: ``native`` (default, this CPU at its widest vectors) or ``x86-64-v3`` (AVX2 and FMA, 8 float32
-lanes, which every x86-64 CPU since 2013 runs). A kernel's float32 results depend on its vector width
+for: ``native`` (default, this CPU at its widest vectors), ``native-32`` (this CPU's instructions with 32
+float32 lanes per kernel variable: two AVX-512 registers, four AVX2 ones, so that each instruction stream has
+twice or four times the independent work to hide its gathers' latency behind; it runs the forward pass and
+the GT faster, and its kernels take LLVM about twice as long to compile: ``docs/performance.md``) or
+``x86-64-v3`` (AVX2 and FMA, 8 float32 lanes, which every x86-64 CPU since 2013 runs). A kernel's float32
+results depend on its vector width
 (its reductions group the lanes by it) and on the instruction set (an AVX-512 reciprocal is another
 approximation than an AVX2 one), so two CPUs give the same bits only when both compile for one target:
-runs that must be compared to the bit across machines, as the behaviour test's, pin it.
+runs that must be compared to the bit across machines, as the behaviour test's, pin it. The target is set
+once, at this module's import, before Mitsuba loads a scene: a scene loaded at one width and rendered after
+the width changed gave 22 % of its radiance (measured at 16 then 32 lanes), so nothing changes it later.
 """
 import importlib
 import os
@@ -40,8 +46,11 @@ if BACKEND == "cuda" and not dr.has_backend(dr.JitBackend.CUDA):
     raise BackendError("DECORVAL_BACKEND=cuda: drjit finds no CUDA device or driver on this machine; unset it "
                        "(the CPU, llvm, is the default)")
 
+#: In :data:`LLVM_TARGETS`: this CPU's name or features, as libLLVM finds them (what drjit's ``native`` uses).
+HOST = "host"
 #: Named LLVM targets: (CPU, features, float32 lanes); ``native`` is drjit's own choice for this CPU.
 LLVM_TARGETS = {"native": None,
+                "native-32": (HOST, HOST, 32),
                 "x86-64-v3": ("haswell", "+avx,+avx2,+fma,+f16c,+bmi,+bmi2,+lzcnt,+popcnt,+sse4.2,+movbe", 8)}
 LLVM_TARGET = os.environ.get("DECORVAL_LLVM_TARGET", "native").strip().lower() or "native"
 if LLVM_TARGET not in LLVM_TARGETS:
@@ -71,6 +80,25 @@ def _set_llvm_target(cpu: str, features: str, width: int) -> None:
     set_target(cpu.encode(), features.encode(), width)
 
 
+def _host_llvm(what: str) -> str:
+    """This CPU's ``name`` or ``features`` as the libLLVM drjit loaded finds them (``LLVMGetHostCPUName``,
+    ``LLVMGetHostCPUFeatures``): the features of the CPU as it runs, which a virtual machine may have fewer of
+    than the CPU's name implies."""
+    import ctypes
+    path = os.environ.get("DRJIT_LIBLLVM_PATH")
+    if not path:
+        raise BackendError(f"DECORVAL_LLVM_TARGET={LLVM_TARGET}: no DRJIT_LIBLLVM_PATH to ask for this CPU's "
+                           "features; set it to drjit's libLLVM, or unset DECORVAL_LLVM_TARGET (native is the default)")
+    lib = ctypes.CDLL(path)
+    f = getattr(lib, "LLVMGetHostCPUName" if what == "name" else "LLVMGetHostCPUFeatures")
+    f.restype = ctypes.c_void_p
+    ptr = f()
+    try:
+        return ctypes.cast(ptr, ctypes.c_char_p).value.decode()
+    finally:
+        lib.LLVMDisposeMessage(ctypes.c_void_p(ptr))
+
+
 def llvm_target() -> tuple:
     """``(CPU, float32 lanes)`` that drjit's CPU backend compiles for now."""
     import ctypes
@@ -80,7 +108,7 @@ def llvm_target() -> tuple:
 
 
 #: The CPU flags (``/proc/cpuinfo``) a named target needs.
-_TARGET_FLAGS = {"native": (), "x86-64-v3": ("avx", "avx2", "fma", "f16c", "bmi1", "bmi2", "abm", "movbe")}
+_TARGET_FLAGS = {"native": (), "native-32": (), "x86-64-v3": ("avx", "avx2", "fma", "f16c", "bmi1", "bmi2", "abm", "movbe")}
 
 
 def host_runs_llvm_target(name: str) -> bool:
@@ -99,7 +127,9 @@ if LLVM_TARGETS[LLVM_TARGET] is not None and dr.has_backend(dr.JitBackend.LLVM):
     if not host_runs_llvm_target(LLVM_TARGET):
         raise BackendError(f"DECORVAL_LLVM_TARGET={LLVM_TARGET}: this CPU lacks AVX2/FMA; unset it "
                            "(native is the default)")
-    _set_llvm_target(*LLVM_TARGETS[LLVM_TARGET])
+    cpu, features, lanes = LLVM_TARGETS[LLVM_TARGET]
+    _set_llvm_target(_host_llvm("name") if cpu == HOST else cpu,
+                     _host_llvm("features") if features == HOST else features, lanes)
 Array2f, Array3f, Array4f, ArrayXf, Bool = _types.Array2f, _types.Array3f, _types.Array4f, _types.ArrayXf, _types.Bool
 Float, Float64, TensorXf, UInt32 = _types.Float, _types.Float64, _types.TensorXf, _types.UInt32
 Array3f64, UInt64, PCG32 = _types.Array3f64, _types.UInt64, _types.PCG32

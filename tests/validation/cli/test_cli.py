@@ -152,7 +152,7 @@ def test_unknown_llvm_target_is_one_line(tmp_path):
     """DECORVAL_LLVM_TARGET picks drjit's CPU target; a name it does not know stops at once."""
     rc, lines = _sh_in_fresh_process(DECORVAL_LLVM_TARGET="avx9")
     assert rc == 2
-    assert len(lines) == 1 and "DECORVAL_LLVM_TARGET='avx9'" in lines[0] and "native, x86-64-v3" in lines[0]
+    assert len(lines) == 1 and "DECORVAL_LLVM_TARGET='avx9'" in lines[0] and "native, native-32, x86-64-v3" in lines[0]
 
 
 def test_the_llvm_target_pin_reaches_drjit_and_mitsuba():
@@ -167,6 +167,33 @@ def test_the_llvm_target_pin_reaches_drjit_and_mitsuba():
     r = subprocess.run([sys.executable, "-c", code], env=dict(os.environ, DECORVAL_LLVM_TARGET="x86-64-v3"),
                        capture_output=True, text=True, cwd=ROOT, check=True)
     assert r.stdout.split() == ["haswell", "8"]
+
+
+def _gt_patch_in_fresh_process(target: str) -> tuple:
+    """``(CPU, lanes, mean RGB, the run records' llvm_target)`` of a small GT render (a decor_ggx patch under a
+    captured map) in a fresh process compiling for ``target``."""
+    code = ("import json\n"
+            "from realtime_model._dr import llvm_target\n"
+            "from validation.records.provenance import versions\n"
+            "from validation.gt import plugins, scene as S\n"
+            "plugins.register()\n"
+            "r = S.render_case(S.envmap_dict('scenes/envmaps/interior.exr'), S.decor_bsdf_dict((0.5, 0.4, 0.3), 0.3, 0.0),"
+            " 70.0, 20.0, 64, pixels=16, seed=3)\n"
+            "print(json.dumps([*llvm_target(), list(r.rgb), versions()['llvm_target']]))\n")
+    r = subprocess.run([sys.executable, "-c", code], env=dict(os.environ, DECORVAL_LLVM_TARGET=target),
+                       capture_output=True, text=True, cwd=ROOT, check=True)
+    return tuple(json.loads(r.stdout.strip().splitlines()[-1]))
+
+
+def test_native_32_compiles_32_lanes_and_renders_the_gt_of_native():
+    """``native-32`` is this CPU's instructions at 32 lanes, and Mitsuba's kernels render the same GT at that width
+    as at the native one, to float32 rounding (the film's sums group the lanes by the width); a run's
+    ``versions`` record which."""
+    cpu, lanes, rgb, recorded = _gt_patch_in_fresh_process("native")
+    cpu32, lanes32, rgb32, recorded32 = _gt_patch_in_fresh_process("native-32")
+    assert cpu32 == cpu and lanes32 == 32 != lanes
+    assert (recorded, recorded32) == (f"native: {cpu}, {lanes} lanes", f"native-32: {cpu}, 32 lanes")
+    assert rgb32 == pytest.approx(rgb, rel=1e-5) and min(rgb) > 0.1
 
 
 def test_interrupted_run_keeps_finished_cases(tiny_suite, tmp_path, monkeypatch):
