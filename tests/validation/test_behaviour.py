@@ -57,7 +57,12 @@ every value exactly, and a run elsewhere every value within the measured cross-C
 5x and more, far below what a report prints. Written again on that Xeon, which the file records (values only;
 the Zen 5 values are within those tolerances of them). The first sum at one roughness reads its samples' half
 vectors and pdfs from a table made once per call (:func:`realtime_model.split_sum._first_sum_samples`): the same
-bits as before, nothing written again.
+bits as before, nothing written again. Written again when the Monte Carlo reference's environment sampling
+chose its cell by an alias table instead of a float32 cdf searched with a float32 uniform, which had picked cells
+up to 6 % off the pmf its estimator divides by (:func:`validation.reference.monte_carlo.alias_table`): new random
+numbers, so the 54 exact specular values moved within their noise (by 0.84 of their combined standard error, rms;
+at most 1.68), and with them what is derived from the exact reference (the ladder's steps, their marginal errors,
+the z-scores and the GT check's statistics); the GT, the real-time values and the images not at all.
 """
 import hashlib
 import json

@@ -10,8 +10,10 @@ is estimated straight from the equirectangular map (the shared lookup
 
 - *environment sampling*: a cell between four texel data points, cut at the
   horizon (the table blocks everything below it), is chosen with probability
-  proportional to the largest corner luminance times the cell's solid angle,
-  then a direction uniform in solid angle inside it;
+  proportional to the largest corner luminance times the cell's solid angle
+  (Walker's alias method, Vose's construction: a uniform cell, then a 32-bit
+  coin between it and its alias), then a direction uniform in solid angle
+  inside it;
 - *BRDF sampling*: GGX visible normals (Heitz 2018) around the true n and v.
 
 With the balance heuristic each pair contributes
@@ -28,6 +30,9 @@ References
 - Veach, E., Guibas, L. (1995). Optimally combining sampling techniques for
   Monte Carlo rendering. SIGGRAPH 1995. Eq. 3 (balance heuristic).
 - Heitz, E. (2018). Sampling the GGX distribution of visible normals. JCGT 7(4).
+- Walker, A. J. (1977). An efficient method for generating discrete random variables with general
+  distributions. ACM TOMS 3(3). Vose, M. D. (1991). A linear algorithm for generating random numbers with a
+  given distribution. IEEE TSE 17(9).
 """
 from __future__ import annotations
 
@@ -43,12 +48,57 @@ from realtime_model._dr import PCG32, Array3f, Array3f64, Float, UInt32, UInt64,
 
 from realtime_model.tone_mapping import REC709_Y
 
+def alias_table(pmf) -> tuple:
+    """Walker's alias table of a discrete distribution (Vose 1991), in float64: ``(prob, alias)`` such that
+    drawing a cell ``k`` uniformly and keeping it with probability ``prob[k]``, else taking ``alias[k]``, picks
+    cell ``i`` with probability ``pmf[i]`` (``pmf`` sums to 1; cells of probability 0 are never picked)."""
+    p = np.asarray(pmf, np.float64)
+    n = p.size
+    q = (p * (n / p.sum())).tolist()
+    prob, alias = [1.0] * n, list(range(n))
+    small = [i for i, x in enumerate(q) if x < 1.0]
+    large = [i for i, x in enumerate(q) if x >= 1.0]
+    while small and large:
+        s, g = small.pop(), large[-1]
+        prob[s], alias[s] = q[s], g
+        q[g] = (q[g] + q[s]) - 1.0
+        if q[g] < 1.0:
+            small.append(large.pop())
+    # what is left holds 1 to rounding: it keeps itself (prob 1)
+    return np.array(prob), np.array(alias, np.int64)
+
+
+#: The alias coin's resolution: a cell keeps itself when a uniform 32-bit integer is below its threshold.
+COIN = 1 << 32
+#: Bits of a packed alias-table entry that hold the alias (the threshold, 0 to 2^32, is above them).
+ALIAS_BITS = 31
+
+
+def pack_alias_table(prob, alias) -> np.ndarray:
+    """One uint64 per cell: the coin threshold ``round(prob * 2^32)`` (0 to 2^32) above the alias's
+    :data:`ALIAS_BITS` bits, so that a sample reads its cell's entry with one gather."""
+    thr = np.rint(np.clip(np.asarray(prob, np.float64), 0.0, 1.0) * COIN).astype(np.uint64)
+    return (thr << np.uint64(ALIAS_BITS)) | np.asarray(alias, np.uint64)
+
+
+def pick_probabilities(packed) -> np.ndarray:
+    """The exact probability (float64) with which :meth:`EnvSampler.sample` picks each cell from ``packed``
+    (:func:`pack_alias_table`): its own threshold's share, plus what the cells aliased to it pass on."""
+    packed = np.asarray(packed, np.uint64)
+    n = packed.size
+    keep = (packed >> np.uint64(ALIAS_BITS)).astype(np.float64) / COIN
+    alias = (packed & np.uint64((1 << ALIAS_BITS) - 1)).astype(np.int64)
+    out = keep / n
+    np.add.at(out, alias, (1.0 - keep) / n)
+    return out
+
+
 @dataclass
 class EnvSampler:
     """Piecewise-constant cell distribution over the upper hemisphere of a map (see module docstring)."""
 
     env: _envmap.Equirect
-    cdf: object  # Float, inclusive prefix sums of cell probabilities (W * (H-1) cells, row-major)
+    table: object  # UInt64, the packed alias table of the cells (pack_alias_table; W * (H-1) cells, row-major)
     pmf: object  # Float
     omega: object  # Float, solid angle of the cells of each row (H - 1), cut at the horizon
     cos0: object  # Float, cos(theta) of the upper edge of each row of cells
@@ -57,6 +107,8 @@ class EnvSampler:
     @staticmethod
     def build(env: _envmap.Equirect) -> "EnvSampler":
         H, W = env.height, env.width
+        if (H - 1) * W >= 1 << ALIAS_BITS:
+            raise ValueError(f"a {W}x{H} map has more cells than an alias table of {ALIAS_BITS}-bit aliases holds")
         Y = sum(w * np.asarray(c, np.float64) for w, c in zip(REC709_Y, env.channels)).reshape(H, W)
         Y = np.maximum(Y, 0.0)
         Yr = np.roll(Y, -1, axis=1)
@@ -68,16 +120,23 @@ class EnvSampler:
         omega = np.maximum(cos0 - cos1, 0.0) * (2 * math.pi / W)
         weight = corner * omega[:, None]
         pmf = (weight / weight.sum()).ravel()
-        cdf = np.cumsum(pmf)
-        cdf[-1] = 1.0
         f32 = from_numpy
-        return EnvSampler(env, f32(cdf), f32(pmf), f32(np.maximum(omega, 1e-30)), f32(cos0), f32(cos1))
+        return EnvSampler(env, from_numpy(pack_alias_table(*alias_table(pmf)), UInt64), f32(pmf),
+                          f32(np.maximum(omega, 1e-30)), f32(cos0), f32(cos1))
 
-    def sample(self, u0, u1, u2):
-        """World directions and their solid-angle pdf, from three uniform numbers."""
-        H, W = self.env.height, self.env.width
-        n = (H - 1) * W
-        idx = dr.binary_search(0, n - 1, lambda i: dr.gather(Float, self.cdf, i) < u0)
+    @property
+    def cells(self) -> int:
+        """The number of cells, ``W * (H - 1)``."""
+        return (self.env.height - 1) * self.env.width
+
+    def sample(self, cell, coin, u1, u2):
+        """World directions and their solid-angle pdf: ``cell`` uniform in ``[0, cells)`` and ``coin`` a uniform
+        32-bit integer (UInt32) pick the cell through the alias table, ``u1`` and ``u2`` (uniform in [0, 1)) the
+        direction inside it."""
+        W = self.env.width
+        entry = dr.gather(UInt64, self.table, UInt32(cell))
+        keep = UInt64(coin) < (entry >> ALIAS_BITS)
+        idx = dr.select(keep, UInt32(cell), UInt32(entry & ((1 << ALIAS_BITS) - 1)))
         i, j = idx // W, idx % W
         cos_t = dr.lerp(dr.gather(Float, self.cos0, i), dr.gather(Float, self.cos1, i), u1)
         u = (Float(j) + 0.5 + u2) / W
@@ -85,6 +144,12 @@ class EnvSampler:
         d = _envmap.uv_to_direction(u, dr.safe_acos(cos_t) / math.pi)
         pdf = dr.gather(Float, self.pmf, idx) / dr.gather(Float, self.omega, i)
         return _envmap.map_to_world(d, self.env.rotation_deg), pdf
+
+    def draw(self, rng):
+        """:meth:`sample` of the next numbers of ``rng`` (a PCG32): the cell, the coin, then ``u1`` and ``u2``."""
+        cell = rng.next_uint32_bounded(self.cells)
+        coin = rng.next_uint32()
+        return self.sample(cell, coin, rng.next_float32(), rng.next_float32())
 
     def pdf(self, d):
         """Solid-angle pdf of :meth:`sample` at world direction(s) ``d``."""
@@ -141,7 +206,7 @@ def _pair_value(sampler: EnvSampler, k, inputs: tuple):
     rng.seed(state + k, base + k)
     alpha = _mf.roughness_to_alpha(roughness)
     # environment sample
-    l_e, _ = sampler.sample(rng.next_float32(), rng.next_float32(), rng.next_float32())
+    l_e, _ = sampler.draw(rng)
     # BRDF sample (visible normals)
     h = _is.sample_vndf(v, rng.next_float32(), rng.next_float32(), alpha)
     l_b = _is.reflect(v, h)

@@ -4,10 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from realtime_model._dr import Array3f, Float
+from realtime_model._dr import Array3f, Float, UInt32
 from realtime_model.pipeline import view_direction
 from validation.reference.quadrature import exact_irradiance_up, reference_radiance
-from validation.reference.monte_carlo import EnvSampler, specular_mc
+from validation.reference.monte_carlo import (EnvSampler, alias_table, pack_alias_table, pick_probabilities,
+                                              specular_mc)
 
 
 @pytest.fixture(scope="module")
@@ -26,15 +27,64 @@ def test_env_pdf_integrates_to_one_over_the_upper_hemisphere(courtyard_sampler):
     assert total == pytest.approx(1.0, abs=5e-3)
 
 
+def _uniform_inputs(sampler, n, seed=0):
+    """``n`` sets of :meth:`EnvSampler.sample`'s inputs from numpy's generator: a cell, a 32-bit coin, two floats."""
+    rng = np.random.default_rng(seed)
+    return (UInt32(rng.integers(0, sampler.cells, n).astype(np.uint32)),
+            UInt32(rng.integers(0, 1 << 32, n, dtype=np.uint64).astype(np.uint32)),
+            Float(rng.random(n).astype(np.float32)), Float(rng.random(n).astype(np.float32)))
+
+
 def test_sampled_directions_have_the_pdf_they_claim(courtyard_sampler):
-    rng = np.random.default_rng(0)
     n = 100_000
-    d, p = courtyard_sampler.sample(*[Float(rng.random(n).astype(np.float32)) for _ in range(3)])
+    d, p = courtyard_sampler.sample(*_uniform_inputs(courtyard_sampler, n))
     assert np.all(np.asarray(d.z) >= -1e-6)
     p2 = courtyard_sampler.pdf(d)
     # equal but for samples that round onto a neighbouring cell's edge
     same = np.isclose(np.asarray(p), np.asarray(p2), rtol=2e-3)
     assert same.mean() > 0.999
+
+
+def test_the_alias_table_picks_each_cell_with_the_probability_the_pdf_divides_by(courtyard_sampler):
+    """Every cell's exact pick probability (its own coin threshold plus what its aliases pass on, thresholds of
+    1/2^32) is the cell's pmf, which :meth:`EnvSampler.pdf` divides by, to float32's rounding of the pmf;
+    cells of pmf 0 (below the horizon) are never picked. A cdf in float32 searched with a float32 uniform
+    (2^-23 steps) had picked cells up to 6 % off their pmf on a 1024 x 512 map, 1 % on average (weighted)."""
+    pmf = np.asarray(courtyard_sampler.pmf, np.float64)
+    got = pick_probabilities(np.asarray(courtyard_sampler.table))
+    assert got.shape == pmf.shape and got.sum() == pytest.approx(1.0, abs=1e-12)
+    assert np.all(got[pmf == 0] == 0)
+    some = pmf > 1e-3 / pmf.size
+    np.testing.assert_allclose(got[some], pmf[some], rtol=2e-7)
+    # the construction itself, on a hard case: a few cells holding most of the mass, zeros, and many tiny ones
+    rng = np.random.default_rng(5)
+    p = rng.lognormal(0.0, 4.0, 20_000)
+    p[rng.integers(0, p.size, 300)] = 0.0
+    p /= p.sum()
+    prob, alias = alias_table(p)
+    exact = prob / p.size
+    np.add.at(exact, alias, (1.0 - prob) / p.size)
+    np.testing.assert_allclose(exact, p, rtol=1e-9, atol=1e-18)
+    np.testing.assert_allclose(pick_probabilities(pack_alias_table(prob, alias)), p, rtol=1e-6, atol=1e-13)
+
+
+def test_sampled_cells_follow_the_pmf(courtyard_sampler):
+    """What the kernel decodes from the packed table is what :func:`pick_probabilities` says: 2^22 samples'
+    counts per row of cells against the rows' pmf (a chi-square test; a swapped coin or alias fails it)."""
+    n = 1 << 22
+    d, _ = courtyard_sampler.sample(*_uniform_inputs(courtyard_sampler, n, seed=2))
+    H, W = courtyard_sampler.env.height, courtyard_sampler.env.width
+    cos0 = np.asarray(courtyard_sampler.cos0, np.float64)
+    z = np.clip(np.asarray(d.z, np.float64), -1, 1)
+    # the row from the direction's polar angle, in the map's frame (rotation is about z: theta is kept)
+    row = np.clip(np.searchsorted(-cos0, -z, side="right") - 1, 0, H - 2)
+    counts = np.bincount(row, minlength=H - 1)
+    expect = n * np.asarray(courtyard_sampler.pmf, np.float64).reshape(H - 1, W).sum(1)
+    big = expect > 20
+    chi2 = float(np.sum((counts[big] - expect[big]) ** 2 / expect[big]))
+    dof = int(big.sum()) - 1
+    assert chi2 < dof + 6 * math.sqrt(2 * dof), (chi2, dof)
+    assert counts[~big].sum() <= 5 * max(expect[~big].sum(), 1.0)
 
 
 @pytest.mark.parametrize("c,r,m,theta,phi", [((0.56, 0.57, 0.58), 0.35, 1.0, 60.0, 200.0),
