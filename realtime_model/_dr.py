@@ -11,8 +11,9 @@
 ``DECORVAL_LLVM_TARGET`` (read once, likewise) picks the instructions drjit's CPU backend compiles
 for: ``native`` (default, this CPU at its widest vectors), ``native-32`` (this CPU's instructions with 32
 float32 lanes per kernel variable: two AVX-512 registers, four AVX2 ones, so that each instruction stream has
-twice or four times the independent work to hide its gathers' latency behind; it runs the forward pass and
-the GT faster, and its kernels take LLVM about twice as long to compile: ``docs/performance.md``) or
+twice or four times the independent work to hide its gathers' latency behind; on the AVX-512 CPU of
+``docs/performance.md`` the forward pass ran 12-14 % faster and the GT 11 %, and LLVM took 1.8x as long to
+compile the kernels) or
 ``x86-64-v3`` (AVX2 and FMA, 8 float32 lanes, which every x86-64 CPU since 2013 runs). A kernel's float32
 results depend on its vector width
 (its reductions group the lanes by it) and on the instruction set (an AVX-512 reciprocal is another
