@@ -11,20 +11,11 @@ from pathlib import Path
 
 import pytest
 
+from realtime_model.settings import flatten
 from validation.config import load_suite
 
 ROOT = Path(__file__).resolve().parents[2]
 BASELINES = sorted(p.parent for p in (ROOT / "reports" / "baselines").glob("*/results.json.gz"))
-
-
-def _flat(d: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
 
 
 def test_there_are_baselines_to_check():
@@ -37,7 +28,7 @@ def test_a_baseline_was_made_at_its_suites_settings_of_today(baseline):
     are allowed: the baseline's runs had their defaults, which the gate notes), and so do its GT settings."""
     data = json.loads(gzip.decompress((baseline / "results.json.gz").read_bytes()))
     suite = load_suite(ROOT / "scenes" / "suites" / f"{data['suite']['name']}.toml")
-    now, then = _flat(suite.settings.as_dict()), _flat(data["settings"])
+    now, then = suite.settings.flat(), flatten(data["settings"])
     moved = {k: (v, now[k]) for k, v in then.items() if k in now and now[k] != v}
     assert not moved, f"{baseline.name}: made at other settings than its suite's now (then, now): {moved}"
     assert {k for k in then if k not in now} == set(), f"{baseline.name}: settings its suite no longer has"

@@ -120,9 +120,8 @@ class EnvSampler:
         omega = np.maximum(cos0 - cos1, 0.0) * (2 * math.pi / W)
         weight = corner * omega[:, None]
         pmf = (weight / weight.sum()).ravel()
-        f32 = from_numpy
-        return EnvSampler(env, from_numpy(pack_alias_table(*alias_table(pmf)), UInt64), f32(pmf),
-                          f32(np.maximum(omega, 1e-30)), f32(cos0), f32(cos1))
+        return EnvSampler(env, from_numpy(pack_alias_table(*alias_table(pmf)), UInt64), from_numpy(pmf),
+                          from_numpy(np.maximum(omega, 1e-30)), from_numpy(cos0), from_numpy(cos1))
 
     @property
     def cells(self) -> int:
