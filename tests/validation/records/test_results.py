@@ -66,6 +66,17 @@ def test_a_run_validates_against_the_schema(run_dir, results):
     assert {"images", "images_noise", "summary", "gt_noise", "pareto"} <= set(results)
 
 
+def test_the_committed_schema_file_is_the_current_versions(results):
+    """A tool outside decorval validates against ``results.schema.json`` as committed, not through
+    :func:`results_schema`: the file itself must describe (and accept) the version the code writes."""
+    import jsonschema
+    text = (ROOT / "validation" / "records" / "results.schema.json").read_text()
+    committed = json.loads(text)
+    assert committed == results_schema(SCHEMA_VERSION)
+    assert f"schema version {SCHEMA_VERSION}" in committed["title"]
+    jsonschema.Draft202012Validator(committed).validate(results)
+
+
 def test_an_interrupted_run_validates(results):
     for k in ("summary", "gt_noise", "pareto", "images", "images_noise"):
         del results[k]
