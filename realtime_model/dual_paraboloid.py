@@ -41,11 +41,13 @@ import numpy as np
 
 from . import envmap as _envmap
 from ._dr import Array3f, Float, UInt32, dr, from_numpy
+from .settings import DPSettings
 
-#: Resolution of each paraboloid (texels per side) of the finest level.
-DP_RESOLUTION = 256
-#: Lookups of L per texel side when building level 0.
-DP_SUPERSAMPLE = 4
+#: Resolution of each paraboloid (texels per side) of the finest level: the ``dp.resolution`` default.
+DP_RESOLUTION = DPSettings.resolution
+#: Lookups of L per texel side when building level 0: the ``dp.supersample`` default (one definition, in
+#: :mod:`realtime_model.settings`, with why it is what it is).
+DP_SUPERSAMPLE = DPSettings.supersample
 
 
 @dataclass(frozen=True)
