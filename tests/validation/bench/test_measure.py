@@ -1,6 +1,7 @@
 """decorval bench runs on a tiny size and writes well-formed output (timings are not checked: a benchmark
 is not a test)."""
 import json
+from pathlib import Path
 
 import pytest
 
@@ -9,6 +10,8 @@ from validation.bench.measure import parse_sizes
 from validation.records.bench import SEED_TABLE_1, STAGES
 from validation.cli import main
 from validation.io.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def test_bench_writes_json_and_report(tmp_path, capsys):
@@ -59,3 +62,19 @@ def test_bench_bad_input(capsys, tmp_path):
     if not _dr.backend_available("cuda"):
         assert main(["bench", "--sizes", "64x32", "--backend", "cuda", "--out", "/tmp/x"]) == 2
         assert "finds no CUDA device" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["interior", "sunrise", "city", "courtyard", "night", "studio"])
+def test_the_default_supersampling_keeps_every_shipped_maps_level_0_within_15_percent(name):
+    """The acceptance of the move to 16^2 named the interior and the sunrise; every captured room shipped is
+    held to it (2026-12-22: interior 9.8 %, sunrise 2.5 %, night 2.5 %, city 0.9 %, studio 0.1 %, courtyard
+    0.02 % against a 32^2 build), so that a default lowered for speed fails here, not in a report."""
+    from realtime_model import dual_paraboloid as dp
+    from realtime_model.envmap import Equirect
+    from validation.bench.measure import TRADE_REFERENCE, dp_level_errors
+    from validation.io.exr import read_envmap
+    st = RealtimeSettings().dp
+    env = Equirect.from_array(read_envmap(ROOT / "scenes" / "envmaps" / f"{name}.exr"))
+    ref = dp.build(env, st.resolution, None, TRADE_REFERENCE, st.border, st.mip_filter).level_arrays
+    lv = dp.build(env, st.resolution, None, st.supersample, st.border, st.mip_filter).level_arrays
+    assert dp_level_errors(lv, ref, (0,))["0"] <= 0.15
