@@ -232,8 +232,13 @@ def sh_float64(rgb: np.ndarray, order: int = 3) -> np.ndarray:
     ph = (np.arange(W) + 0.5) / W * 2 * math.pi
     TH, PH = np.meshgrid(th, ph, indexing="ij")
     x, y, z = np.sin(TH) * np.sin(PH), np.sin(TH) * np.cos(PH), np.cos(TH)  # u = atan2(x, y) / 2 pi
-    Y = [0.282095 + 0 * x, 0.488603 * y, 0.488603 * z, 0.488603 * x, 1.092548 * x * y, 1.092548 * y * z,
-         0.315392 * (3 * z * z - 1), 1.092548 * x * z, 0.546274 * (x * x - y * y)]
+    # the real SH normalisations in closed form (RH01 eq. 3 publishes them rounded: 0.282095, 0.488603,
+    # 1.092548, 0.315392, 0.546274; the rounding was 1.4e-6 relative, more than float32's)
+    k0 = 0.5 / math.sqrt(math.pi)
+    k1, k2 = math.sqrt(3.0) * k0, math.sqrt(15.0) * k0
+    k20, k22 = 0.5 * math.sqrt(5.0) * k0, 0.5 * k2
+    Y = [k0 + 0 * x, k1 * y, k1 * z, k1 * x, k2 * x * y, k2 * y * z, k20 * (3 * z * z - 1), k2 * x * z,
+         k22 * (x * x - y * y)]
     w = np.repeat(band[:, None], W, axis=1)
     return np.array([[np.sum(rgb[..., c].astype(np.float64) * Yk * w) for c in range(3)] for Yk in Y[:order * order]])
 

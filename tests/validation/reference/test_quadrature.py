@@ -58,3 +58,18 @@ def test_albedo_kernel_sums_the_numpy_grid(NoV, roughness, g_term):
     S0, S1 = Q._albedo_sums(NoV, roughness, g_term, 512, 128)
     assert S0 == pytest.approx(float(np.mean(g_vis)), rel=1e-13, abs=1e-300)
     assert S1 == pytest.approx(float(np.mean(g_vis * Fc)), rel=1e-13, abs=1e-300)
+
+
+def test_the_float64_sh_reference_is_exact_where_its_quadrature_is():
+    """The bands' solid angles sum to 4 pi exactly, so a constant map's L00 is 2 sqrt(pi) L to float64; with
+    the rounded constants RH01 publishes (0.282095, ...) it was 7e-7 off, more than the drjit pass it judges.
+    On a random map the drjit pass then agrees with it to float32 accumulation."""
+    from realtime_model import envmap as E, sh_irradiance as SH
+    from validation.reference.quadrature import sh_float64
+    rgb = np.full((64, 128, 3), 3.0)
+    c = sh_float64(rgb)
+    np.testing.assert_allclose(c[0], 2.0 * np.sqrt(np.pi) * 3.0, rtol=1e-12)
+    rgb = np.random.default_rng(7).lognormal(0.0, 1.0, (128, 256, 3)).astype(np.float32)
+    ref = sh_float64(rgb)
+    got = SH.sh_project(E.Equirect.from_array(rgb), 3)
+    assert np.abs(got - ref).max() <= 2e-6 * np.abs(ref[0]).max()
