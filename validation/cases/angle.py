@@ -171,7 +171,9 @@ class AngleCases:
             ldr = dataclasses.asdict(self.harness.ldr_precomputed(env)[1]) if self.with_ldr else None
             self.envmaps.append(EnvmapRecord(
                 env.name, str(env.file), env.rotation_deg, pre.env.width, pre.env.height, pre.seconds,
-                self.display_exposure(env), base64.b64encode(envmap_thumbnail_png(_channels(pre.env))).decode(),
+                self.display_exposure(env),
+                base64.b64encode(envmap_thumbnail_png(_channels(pre.env), self.display_exposure(env),
+                                                      self.suite.settings.display)).decode(),
                 ldr, tuple(light_json(light) for light in env.lights), pre.stages,
                 engine_record(env.engine, self.suite.engine_lut, pre.dp),
                 dict(zip(("count", "most_negative", "threshold"), env.noise_clamped)) if env.noise_clamped

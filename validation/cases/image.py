@@ -60,30 +60,33 @@ class ImageCase:
                            int(width_px), int(spp), int(seed), False, conductor, e.clamp_bad_pixels, e.ldr)
 
 
-def display_png(rgb: np.ndarray, exposure: float) -> bytes:
-    """8-bit sRGB PNG of a radiance image (Reinhard, the env map's key exposure)."""
-    return png_bytes(np.round(255.0 * display_encode(rgb, exposure)).astype(np.uint8))
+def display_png(rgb: np.ndarray, exposure: float, display) -> bytes:
+    """8-bit sRGB PNG of a radiance image at display exposure ``exposure`` (the env map's,
+    :func:`validation.cases.angle.display_exposure_of`), tone mapped as the suite's ``display`` settings say
+    (:class:`realtime_model.settings.DisplaySettings`: the operator and its white), as the angle cases' code
+    values are."""
+    return png_bytes(np.round(255.0 * display_encode(rgb, exposure, display.operator, display.white)).astype(np.uint8))
 
 
-def envmap_thumbnail_png(rgb: np.ndarray, width: int = 256) -> bytes:
-    """A thumbnail of an env map: box-filtered to about ``width`` texels across, exposed to a middle-grey
-    key (0.18 over the log-average luminance), Reinhard, sRGB, 8-bit PNG."""
+def envmap_thumbnail_png(rgb: np.ndarray, exposure: float, display, width: int = 256) -> bytes:
+    """A thumbnail of an env map: box-filtered to about ``width`` texels across (the mean radiance of each
+    block, so the map's own display exposure ``exposure`` still applies), then :func:`display_png`."""
     H, W, _ = rgb.shape
     f = max(W // width, 1)
     small = np.asarray(rgb, np.float64)[: H - H % f, : W - W % f].reshape(H // f, f, W // f, f, 3).mean(axis=(1, 3))
-    key = np.exp(np.mean(np.log(luminance(small) + 1e-4)))
-    return display_png(small, 0.18 / key)
+    return display_png(small, exposure, display)
 
 
 def error_png(gt: np.ndarray, rt: np.ndarray, gt_se: np.ndarray | None = None) -> bytes:
     """False colour of the signed relative luminance error on the report's error scale
     (:mod:`validation.analysis.error_scale`: log magnitude, orange above the GT, purple below), grey where
-    the difference is within 2 of the GT's per-pixel standard errors ``gt_se`` (luminance), so noise does
-    not look like error."""
+    the difference is within :data:`validation.analysis.scoring.Z_RESOLVED` of the GT's per-pixel standard errors
+    ``gt_se`` (luminance), so noise does not look like error."""
     from ..analysis.error_scale import error_rgb
+    from ..analysis.scoring import Z_RESOLVED
     y_gt, y_rt = luminance(gt), luminance(rt)
     rel = (y_rt - y_gt) / np.maximum(y_gt, 1e-12)
-    within = None if gt_se is None else np.abs(y_rt - y_gt) <= 2.0 * np.asarray(gt_se)
+    within = None if gt_se is None else np.abs(y_rt - y_gt) <= Z_RESOLVED * np.asarray(gt_se)
     return png_bytes(np.round(error_rgb(rel, within)).astype(np.uint8))
 
 
@@ -102,7 +105,7 @@ def image_seed(suite, case: ImageCase) -> int:
     return case_seed("image", *suite.seed_key(*case.key))
 
 
-def _write(out_dir: Path, stem: str, gt, rt, gt_se, exposure: float) -> dict:
+def _write(out_dir: Path, stem: str, gt, rt, gt_se, exposure: float, display) -> dict:
     """The case's EXRs and PNGs under ``out_dir/images``; their paths relative to ``out_dir``."""
     d = Path(out_dir) / "images"
     d.mkdir(parents=True, exist_ok=True)
@@ -111,7 +114,7 @@ def _write(out_dir: Path, stem: str, gt, rt, gt_se, exposure: float) -> dict:
         p = d / f"{stem}_{tag}.exr"
         write_exr_rgb(p, arr)
         files[tag] = str(p.relative_to(out_dir))
-    for tag, png in (("gt_png", display_png(gt, exposure)), ("rt_png", display_png(rt, exposure)),
+    for tag, png in (("gt_png", display_png(gt, exposure, display)), ("rt_png", display_png(rt, exposure, display)),
                      ("error_png", error_png(gt, rt, gt_se))):
         p = d / f"{stem}_{tag[:-4]}.png"
         p.write_bytes(png)
@@ -120,9 +123,10 @@ def _write(out_dir: Path, stem: str, gt, rt, gt_se, exposure: float) -> dict:
 
 
 def run_image_case(case: ImageCase, screen: Screen, width_px: int, spp: int, seed: int, pre, exposure: float,
-                   out_dir: Path, cache=None, physical: bool = False, conductor: str | None = None) -> dict:
-    """Render both sides, score them, write ``images/<decor>__<env>__<view>_{gt,rt,gt_stderr}.exr`` (and PNGs);
-    the case's results table (:class:`validation.records.image.ImageRecord`'s JSON)."""
+                   display, out_dir: Path, cache=None, physical: bool = False, conductor: str | None = None) -> dict:
+    """Render both sides, score them, write ``images/<decor>__<env>__<view>_{gt,rt,gt_stderr}.exr`` (and PNGs,
+    tone mapped by the ``display`` settings); the case's results table
+    (:class:`validation.records.image.ImageRecord`'s JSON)."""
     t0 = time.perf_counter()
     req = case.render(screen, width_px, spp, seed, conductor)
     g1, cached = render_gt_cached(cache, req)
@@ -134,7 +138,7 @@ def run_image_case(case: ImageCase, screen: Screen, width_px: int, spp: int, see
     if not (np.all(np.isfinite(gt)) and np.all(np.isfinite(rt))):
         raise FloatingPointError(f"image case {case.key}: non-finite pixels")
     stem = safe_stem("__".join(case.key))
-    files = _write(out_dir, stem, gt, rt, gt_se, exposure)
+    files = _write(out_dir, stem, gt, rt, gt_se, exposure, display)
     H, W = gt.shape[:2]
     phys = None
     if physical:

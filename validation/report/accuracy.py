@@ -10,6 +10,7 @@ import matplotlib.ticker
 
 from realtime_model.tone_mapping import luminance
 
+from ..analysis.scoring import Z_RESOLVED
 from ..analysis.summary import rel_error
 from .page import cell_color, esc, figure_png, img, panel_grid, scale_legend, signed_pct, theta_headers
 
@@ -22,7 +23,8 @@ CELL_LEGEND = (
     "display-referred difference over φ in 8-bit sRGB code values after the same tone mapping of GT and "
     "real-time values (below 0.5 an 8-bit display shows the same colour; settings <code>display.*</code>). "
     "Colour: |mean error| on a log scale, 0.1 %, 1 %, 10 % and 100 % equally spaced, orange where the "
-    "real-time value is above the GT and purple below (colour-blind safe); grey: within 2σ of the GT noise; "
+    "real-time value is above the GT and purple below (colour-blind safe); grey: within "
+    f"{Z_RESOLVED:g}σ of the GT noise (not resolved by the GT); "
     "grey and hatched: a cell with a GT-suspect case (GT and exact reference disagree beyond noise in two "
     "independent checks), whose error is not the shader's until the GT is fixed.</p>")
 #: Background of a cell holding a GT-suspect case: neutral and hatched, never an error colour.
@@ -79,8 +81,8 @@ def _error_panel(ax, data, ctx, m, colors) -> None:
             ax.plot(*zip(*pts), ".", color=colors[j % len(colors)], alpha=0.35, ms=5)
     th_n = [t for t in ctx.thetas if any((e, m, t) in summary for e in ctx.envs)]
     if th_n:
-        nz = [200 * max(summary[(e, m, t)]["noise"] for e in ctx.envs if (e, m, t) in summary) for t in th_n]
-        ax.fill_between(th_n, [-z for z in nz], nz, color="0.6", alpha=0.3, lw=0, label="±2σ GT noise")
+        nz = [100 * Z_RESOLVED * max(summary[(e, m, t)]["noise"] for e in ctx.envs if (e, m, t) in summary) for t in th_n]
+        ax.fill_between(th_n, [-z for z in nz], nz, color="0.6", alpha=0.3, lw=0, label=f"±{Z_RESOLVED:g}σ GT noise")
     ax.axhline(0, color="k", lw=0.6)
     for ref in (-5, 5):
         ax.axhline(ref, color="0.5", lw=0.5, ls=":")
@@ -123,14 +125,14 @@ def absolute_plot(data, ctx) -> str | None:
         gt = np.array([c["gt"]["luminance"] for c in cs])
         rt = np.array([luminance(c["rt"]["rgb"]) for c in cs])
         se = np.array([c["gt"]["stderr_luminance"] for c in cs])
-        ax.errorbar(gt, rt, xerr=2 * se, fmt="o", ms=3, color=colors[k % len(colors)], label=m, alpha=0.8)
+        ax.errorbar(gt, rt, xerr=Z_RESOLVED * se, fmt="o", ms=3, color=colors[k % len(colors)], label=m, alpha=0.8)
     lo = min(c["gt"]["luminance"] for c in cases) * 0.8
     hi = max(c["gt"]["luminance"] for c in cases) * 1.25
     if lo > 0:
         ax.set_xscale("log")
         ax.set_yscale("log")
     ax.plot([lo, hi], [lo, hi], "k-", lw=0.6)
-    ax.set_xlabel("GT luminance (±2σ)")
+    ax.set_xlabel(f"GT luminance (±{Z_RESOLVED:g}σ)")
     ax.set_ylabel("real-time luminance")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, which="both")

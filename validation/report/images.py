@@ -2,6 +2,7 @@
 and error pictures side by side (the PNGs the run wrote beside the results)."""
 from __future__ import annotations
 
+from ..analysis.scoring import Z_RESOLVED
 from .page import cell_color, esc, img, png_b64, scale_legend, signed_pct
 
 INTRO = ("<p>The decor covers the table's display; the eye is tracked and the camera is Kooima's off-axis "
@@ -98,9 +99,13 @@ def images_section(data, ctx) -> str | None:
     h += [_row(r) for r in ims]
     h.append("</table>")
     h += _noise(data.get("images_noise"))
-    h.append("<p class='small'>GT, real-time (Reinhard, the env map's key exposure) and the signed relative "
-             "luminance error on the tables' scale (log magnitude; orange above the GT, purple below), grey where "
-             "the difference is within 2σ of the GT's per-pixel noise. Click a picture for its file.</p>")
+    disp = (data.get("settings") or {}).get("display") or {}
+    op = {"reinhard": "Reinhard", "clamp": "clipped"}.get(disp.get("operator"), str(disp.get("operator", "Reinhard")))
+    white = f", white {disp['white']:g}" if disp.get("white") else ""
+    h.append(f"<p class='small'>GT, real-time ({esc(op)}{esc(white)}, the env map's key exposure) and the signed "
+             "relative luminance error on the tables' scale (log magnitude; orange above the GT, purple below), grey "
+             f"where the difference is within {Z_RESOLVED:g}σ of the GT's per-pixel noise (not resolved by it). "
+             "Click a picture for its file.</p>")
     h.append(scale_legend())
     h.append("<div class='thumbs'>")
     h += [_pictures(r, ctx.results_dir) for r in ims]

@@ -18,6 +18,7 @@ matplotlib.use("Agg")  # pages are written without a display
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..analysis.error_scale import error_rgb, position  # noqa: E402
+from ..analysis.scoring import Z_RESOLVED  # noqa: E402
 
 CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em auto;max-width:1200px;color:#222}
@@ -90,9 +91,9 @@ def scale_position(rel: float) -> float:
 def cell_color(rel: float, noise: float | None = None) -> str:
     """Background of a cell of relative error ``rel`` on the error scale (:mod:`validation.analysis.error_scale`):
     white to orange (above the GT) or purple (below); grey when ``noise`` (the GT's relative standard error)
-    is given and |rel| <= 2 noise."""
+    is given and |rel| <= Z_RESOLVED noise (an error the GT does not resolve, as the report's text counts them)."""
     v = float("nan") if rel is None else float(rel)
-    within = noise is not None and math.isfinite(noise) and math.isfinite(v) and abs(v) <= 2.0 * noise
+    within = noise is not None and math.isfinite(noise) and math.isfinite(v) and abs(v) <= Z_RESOLVED * noise
     r, g, b = (int(round(c)) for c in error_rgb(v, within))
     return f"rgb({r},{g},{b})"
 

@@ -44,8 +44,8 @@ def image_record(angle: AngleCases, case, spec, out_dir) -> dict:
     cond = spec.physical_conductor
     phys = suite.physical and (cond is not None or float(case.decor.metallic.max()) == 0.0)
     return run_image_case(case, Screen.table(*im.table_size_m), im.width, im.spp, image_seed(suite, case),
-                          angle.harness.precomputed(env), angle.display_exposure(env), out_dir, angle.gt_cache,
-                          phys, cond)
+                          angle.harness.precomputed(env), angle.display_exposure(env), suite.settings.display,
+                          out_dir, angle.gt_cache, phys, cond)
 
 
 def _cache_counts(angle: AngleCases) -> tuple:

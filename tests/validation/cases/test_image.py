@@ -89,6 +89,18 @@ spp = 16
         assert np.isfinite(r["physical"]["model_error"]["mean_rel"])
     assert "what the person at the table sees" in (out / "report.html").read_text()
     assert named_views()["grazing_85"].light is None
+    # the pictures are tone mapped as the suite's display settings say (they were Reinhard whatever was set)
+    from realtime_model.settings import DisplaySettings
+    from validation.cases.image import display_png
+    from validation.io.exr import read_exr_rgb
+    clamp = tmp_path / "clamp"
+    assert main(["run", str(suite), "--out", str(clamp), "--quiet", "--gt-cache", str(cache),
+                 "--set", "display.operator=clamp"]) == 0
+    for r in json.loads((clamp / "results.json").read_text())["images"]:
+        gt = read_exr_rgb(clamp / r["files"]["gt"])
+        png = (clamp / r["files"]["gt_png"]).read_bytes()
+        assert png == display_png(gt, r["exposure"], DisplaySettings(operator="clamp"))
+        assert png != display_png(gt, r["exposure"], DisplaySettings())
 
 
 
@@ -217,9 +229,14 @@ def test_the_error_image_greys_what_the_gt_noise_explains_and_scales_the_rest_by
     from validation.cases.image import error_png
     gt = np.ones((2, 3, 3))
     rt = gt * np.array([1.005, 1.12, 2.09, 0.995, 0.88, 0.5])[:, None].reshape(2, 3, 1)
-    se = np.full((2, 3), 0.004)  # 2 sigma = 0.8 %: the +-0.5 % pixels are noise
+    se = np.full((2, 3), 0.004)  # Z_RESOLVED = 3 sigma = 1.2 %: the +-0.5 % pixels are noise
     px = np.asarray(Image.open(io.BytesIO(error_png(gt, rt, se)))).reshape(6, 3)
     assert (px[0] == GREY).all() and (px[3] == GREY).all()
+    # the grey is what the report calls unresolved (|z| <= 3), not 2 sigma: +1.0 % is noise, +1.3 % is not
+    one = np.ones((1, 2, 3))
+    edge = np.asarray(Image.open(io.BytesIO(error_png(one, one * np.array([1.010, 1.013])[None, :, None],
+                                                      np.full((1, 2), 0.004))))).reshape(2, 3)
+    assert (edge[0] == GREY).all() and not (edge[1] == GREY).all()
     assert not (px[1] == px[2]).all()  # +12 % and +109 % look different
     assert px[1][0] > px[1][2] and px[4][2] > px[4][0]  # orange above the GT, purple below
 

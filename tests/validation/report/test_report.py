@@ -157,7 +157,10 @@ def test_the_error_scale_tells_12_from_109_percent_and_stays_readable():
     assert scale_position(0.01) == pytest.approx(1 / 3) and scale_position(0.1) == pytest.approx(2 / 3)
     assert scale_position(1.0) == scale_position(8.4) == 1.0 and scale_position(0.0005) == 0.0
     assert cell_color(0.12) != cell_color(1.09) and cell_color(0.12) != cell_color(-0.12)
-    assert cell_color(0.004, noise=0.003) == NOISE_GREY and cell_color(0.007, noise=0.003) != NOISE_GREY
+    # grey is what the report's text calls unresolved, |z| <= Z_RESOLVED = 3 (it was 2: a case of z = 2.7 was
+    # "within GT noise" in the text and coloured in its cell)
+    assert cell_color(0.004, noise=0.003) == NOISE_GREY and cell_color(0.008, noise=0.003) == NOISE_GREY
+    assert cell_color(0.010, noise=0.003) != NOISE_GREY
 
     def lum(css):
         rgb = [int(v) / 255 for v in css[4:-1].split(",")]
