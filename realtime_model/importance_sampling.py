@@ -18,9 +18,10 @@ import math
 
 from ._dr import Array3f, Float, UInt32, dr, opaque
 from .microfacet import D, G1
+from .settings import SpecularSettings
 
-#: Lod bias of Colbert & Krivanek (2007), eq. 13: "+1" to smooth aliasing.
-LOD_BIAS = 1.0
+#: Lod bias of Colbert & Krivanek (2007), eq. 13: "+1" to smooth aliasing (the ``specular.lod_bias`` default).
+LOD_BIAS = SpecularSettings.lod_bias
 
 
 def radical_inverse_vdc(i):

@@ -55,22 +55,22 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import envmap as _envmap
-from .tone_mapping import key_exposure, srgb_decode, srgb_encode
-
-OPERATORS = ("iorns_rhee", "none")
+from .settings import ITMO_OPERATORS as OPERATORS
+from .settings import LDRSettings as _L  # the defaults below are the ldr settings' (one definition)
+from .tone_mapping import REC709_Y, key_exposure, srgb_decode, srgb_encode
 #: Luma weights of the encoded LDR values (R, G, B) in the iorns_rhee gain.
 LUMA_WEIGHTS = (0.3, 0.59, 0.11)
 
 
-def capture_ldr(rgb, exposure: float, bits: int = 8) -> np.ndarray:
+def capture_ldr(rgb, exposure: float, bits: int = _L.bits) -> np.ndarray:
     """Code values V in [0, 1] (multiples of 1/(2^bits - 1)) of linear radiance ``rgb`` (module docstring)."""
     q = float(2 ** int(bits) - 1)
     v = srgb_encode(np.clip(np.asarray(rgb, np.float64) * exposure, 0.0, 1.0))
     return np.round(v * q) / q
 
 
-def expand(V, operator: str = "iorns_rhee", boost: float = 10.0, exponent: float = 10.0,
-           base: float = 1.8) -> np.ndarray:
+def expand(V, operator: str = _L.itmo, boost: float = _L.boost, exponent: float = _L.exponent,
+           base: float = _L.base) -> np.ndarray:
     r"""Linear HDR values :math:`C_{HDR}` of code values ``V``: :math:`(\alpha Y_V^n + \beta)\,\mathrm{sRGB}^{-1}(V)`.
 
     ``boost``, ``exponent``, ``base`` are :math:`\alpha, n, \beta`; for ``none``
@@ -86,8 +86,8 @@ def expand(V, operator: str = "iorns_rhee", boost: float = 10.0, exponent: float
     return (boost * Y ** exponent + base)[..., None] * C
 
 
-def reconstruct_hdr(V, exposure: float, operator: str = "iorns_rhee", boost: float = 10.0,
-                    exponent: float = 10.0, base: float = 1.8) -> np.ndarray:
+def reconstruct_hdr(V, exposure: float, operator: str = _L.itmo, boost: float = _L.boost,
+                    exponent: float = _L.exponent, base: float = _L.base) -> np.ndarray:
     r"""Radiance :math:`\hat L` from code values: :func:`expand` divided by :math:`k\beta` (by k for ``none``)."""
     scale = exposure * (base if operator == "iorns_rhee" else 1.0)
     return expand(V, operator, boost, exponent, base) / scale
@@ -102,8 +102,9 @@ class CaptureStats:
     power_kept: float  # integral of Y of the reconstruction over that of the map (1 for a black map)
 
 
-def ldr_round_trip(env: _envmap.Equirect, exposure_ev: float = 0.0, bits: int = 8, operator: str = "iorns_rhee",
-                   boost: float = 10.0, exponent: float = 10.0, base: float = 1.8):
+def ldr_round_trip(env: _envmap.Equirect, exposure_ev: float = _L.exposure_ev, bits: int = _L.bits,
+                   operator: str = _L.itmo, boost: float = _L.boost, exponent: float = _L.exponent,
+                   base: float = _L.base):
     """The map as the real-time model sees it through the LDR camera: ``(Equirect, CaptureStats)``."""
     H, W = env.height, env.width
     rgb = np.stack([np.asarray(c, np.float64) for c in env.channels], -1)
@@ -112,8 +113,8 @@ def ldr_round_trip(env: _envmap.Equirect, exposure_ev: float = 0.0, bits: int = 
     k = key_exposure(rgb, w, exposure_ev)
     V = capture_ldr(rgb, k, bits)
     out = reconstruct_hdr(V, k, operator, boost, exponent, base)
-    Y0 = rgb @ np.array([0.2126, 0.7152, 0.0722])
-    Y1 = out @ np.array([0.2126, 0.7152, 0.0722])
+    Y0 = rgb @ np.array(REC709_Y)
+    Y1 = out @ np.array(REC709_Y)
     clipped = (rgb * k >= 1.0).any(axis=-1)
     P0 = float(np.dot(w, Y0))  # a black map keeps all of its (zero) power
     stats = CaptureStats(k, float(np.dot(w, clipped) / w.sum()), float(np.dot(w, Y1)) / P0 if P0 > 0 else 1.0)

@@ -53,7 +53,9 @@ from . import cubemap as _cube
 from . import dual_paraboloid as _dp
 from . import split_sum as _ss
 from ._dr import Array3f, Float, UInt32, dr, from_numpy, vec3_from_numpy
-from .settings import LOD_MAPPINGS, MAX_LANES, MAX_PREFILTER_LEVELS, STORAGES
+from .settings import LOD_MAPPINGS, MAX_LANES, MAX_PREFILTER_LEVELS, STORAGES, DPSettings, SpecularSettings
+
+_S = SpecularSettings  # the defaults below are the settings' (one definition)
 
 
 def roughness_to_lod(roughness, levels: int, mapping: str):
@@ -173,10 +175,10 @@ def _near(d, lvl, sides: tuple, near) -> np.ndarray:
     return np.flatnonzero((lvl > 0) & (cos.max(axis=1) >= reach)).astype(np.uint32)
 
 
-def prefilter(source: _dp.DualParaboloid, storage: str = "dp", levels: int = 5, lod_mapping: str = "quadratic",
-              n_samples: int = 64, lod_bias: float = 1.0, sequence: str = "hammersley", min_side: int = 16,
-              border: bool = True, lod_formula: str = "colbert_krivanek", resolution: int | None = None,
-              near=None) -> PrefilteredChain:
+def prefilter(source: _dp.DualParaboloid, storage: str = _S.storage, levels: int = _S.prefilter_levels,
+              lod_mapping: str = _S.lod_mapping, n_samples: int = _S.prefilter_samples, lod_bias: float = _S.lod_bias,
+              sequence: str = _S.sequence, min_side: int = _S.prefilter_min_size, border: bool = DPSettings.border,
+              lod_formula: str = _S.lod_formula, resolution: int | None = None, near=None) -> PrefilteredChain:
     r"""Prefilter the ``source`` mip chain into ``levels`` roughness levels (module docstring).
 
     The texels of the levels above 0 in as few kernels as drjit's lane limit allows (:data:`MAX_LANES`

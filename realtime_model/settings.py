@@ -76,6 +76,8 @@ LUT_PRECISIONS = ("float32", "float16", "unorm8")
 LUT_G_TERMS = ("separable", "schlick_ggx", "height_correlated", "masking_only")
 LUT_FILTERS = ("bilinear", "nearest")
 ITMO_OPERATORS = ("iorns_rhee", "none")
+#: Most SH bands the model implements (l <= 4).
+SH_MAX_ORDER = 5
 DISPLAY_OPERATORS = ("reinhard", "clamp")
 
 
@@ -105,7 +107,7 @@ class SHSettings:
     downsample: int = 1
 
     def __post_init__(self):
-        _int_range("sh.order", self.order, 1, 5)
+        _int_range("sh.order", self.order, 1, SH_MAX_ORDER)
         _choice("sh.window", self.window, SH_WINDOWS)
         _int_range("sh.downsample", self.downsample, 1, 64)
 

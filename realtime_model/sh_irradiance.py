@@ -42,11 +42,10 @@ import numpy as np
 
 from . import envmap as _envmap
 from ._dr import Array3f, ArrayXf, Float, Float64, UInt32, dr, from_numpy, opaque
+from .settings import SH_MAX_ORDER, SHSettings
 
-#: Number of SH bands of the seed pipeline (l = 0, 1, 2).
-SH_ORDER = 3
-#: Most bands implemented (l <= 4).
-SH_MAX_ORDER = 5
+#: Number of SH bands of the seed pipeline (l = 0, 1, 2): the ``sh.order`` default.
+SH_ORDER = SHSettings.order
 #: Index order of the 9 coefficients of order 3 (for n bands: l = 0..n-1, m = -l..l).
 SH_INDEX = ((0, 0), (1, -1), (1, 0), (1, 1), (2, -2), (2, -1), (2, 0), (2, 1), (2, 2))
 #: Clamped-cosine convolution weights :math:`\hat A_l` (RH01 eq. 8-9), for l = 0..4:

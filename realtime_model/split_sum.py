@@ -45,13 +45,14 @@ from . import microfacet as _mf
 from ._dr import Array3f, Array4f, Float, UInt32, dr, from_numpy, opaque
 from .microfacet import G1, G_separable, Lambda, roughness_to_alpha
 from .settings import LUT_G_TERMS  # the G terms the LUT can be built with
+from .settings import LUTSettings, SpecularSettings
 
-#: Samples of the first sum per shading point (filtered importance sampling).
-SPECULAR_SAMPLES = 32
-#: Side of the 2D BRDF LUT.
-LUT_SIZE = 64
-#: Hammersley samples per LUT texel (Karis 2013 uses 1024).
-LUT_SAMPLES = 1024
+#: Samples of the first sum per shading point (filtered importance sampling): the ``specular.samples`` default.
+SPECULAR_SAMPLES = SpecularSettings.samples
+#: Side of the 2D BRDF LUT: the ``lut.size`` default.
+LUT_SIZE = LUTSettings.size
+#: Hammersley samples per LUT texel (Karis 2013 uses 1024): the ``lut.samples`` default.
+LUT_SAMPLES = LUTSettings.samples
 
 
 def _sample_points(k, pt, n_samples: int, sequence: str):

@@ -31,13 +31,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from .settings import DISPLAY_OPERATORS as OPERATORS
+from .settings import DisplaySettings as _D  # the defaults below are the display settings' (one definition)
+
 #: Rec.709 luminance weights of linear RGB.
 REC709_Y = (0.2126, 0.7152, 0.0722)
 #: Reinhard et al. 2002's key (middle grey).
 KEY = 0.18
 #: Offset in the log-average against log(0) (Reinhard et al. 2002, eq. 1).
 LOG_DELTA = 1e-6
-OPERATORS = ("reinhard", "clamp")
 
 
 def luminance(rgb):
@@ -73,7 +75,7 @@ def key_exposure(rgb, solid_angles, exposure_ev: float = 0.0, key: float = KEY) 
     return float(2.0 ** exposure_ev * key / log_average_luminance(rgb, solid_angles))
 
 
-def tonemap(rgb, exposure: float, operator: str = "reinhard", white: float = 0.0):
+def tonemap(rgb, exposure: float, operator: str = _D.operator, white: float = _D.white):
     """Display-linear RGB in [0, 1] of linear radiance ``rgb`` (module docstring), float64."""
     if operator not in OPERATORS:
         raise ValueError(f"tone mapping operator {operator!r}: allowed: {', '.join(OPERATORS)}")
@@ -87,6 +89,6 @@ def tonemap(rgb, exposure: float, operator: str = "reinhard", white: float = 0.0
     return np.clip(c, 0.0, 1.0)
 
 
-def display_encode(rgb, exposure: float, operator: str = "reinhard", white: float = 0.0):
+def display_encode(rgb, exposure: float, operator: str = _D.operator, white: float = _D.white):
     """sRGB-encoded display values in [0, 1] (multiply by 255 for 8-bit code values)."""
     return srgb_encode(tonemap(rgb, exposure, operator, white))

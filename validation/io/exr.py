@@ -15,6 +15,8 @@ import io
 import numpy as np
 import OpenEXR
 
+from realtime_model.tone_mapping import REC709_Y
+
 from .errors import InputError
 from .files import input_file
 
@@ -176,7 +178,7 @@ def clamp_noise(rgb: np.ndarray) -> tuple[np.ndarray, dict | None]:
     """``rgb`` with its negative texels within compression noise set to 0 (:data:`NEGATIVE_NOISE_FRACTION` of
     the map's mean luminance), and what was done: ``{"count", "most_negative", "threshold"}`` or None."""
     finite = np.isfinite(rgb)
-    y = rgb[..., 0] * 0.2126 + rgb[..., 1] * 0.7152 + rgb[..., 2] * 0.0722
+    y = rgb[..., 0] * REC709_Y[0] + rgb[..., 1] * REC709_Y[1] + rgb[..., 2] * REC709_Y[2]
     fin = np.isfinite(y)
     threshold = NEGATIVE_NOISE_FRACTION * max(float(np.mean(y[fin])) if fin.any() else 0.0, 0.0)
     noise = finite & (rgb < 0) & (rgb >= -threshold)

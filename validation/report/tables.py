@@ -10,6 +10,8 @@ from __future__ import annotations
 import csv
 import io
 
+from realtime_model.tone_mapping import REC709_Y as Y
+
 from ..records.vocabulary import LADDER_CAUSES
 
 CASE_COLUMNS = ("material", "envmap", "theta_deg", "phi_deg", "gt_luminance", "gt_stderr_luminance", "rt_luminance",
@@ -35,7 +37,7 @@ def cases_csv(data: dict) -> str:
         e = c["error"]
         rt = c["rt"]["rgb"]
         rows.append([c["material"], c["envmap"], c["theta_deg"], c["phi_deg"], c["gt"]["luminance"],
-                     c["gt"]["stderr_luminance"], 0.2126 * rt[0] + 0.7152 * rt[1] + 0.0722 * rt[2],
+                     c["gt"]["stderr_luminance"], Y[0] * rt[0] + Y[1] * rt[1] + Y[2] * rt[2],
                      e["rel"]["luminance"], e["z"], e["gt_rel_stderr"], e.get("display", {}).get("code_diff"),
                      bool(c.get("gt_suspect", False))] + [e.get("marginal", {}).get(s) for s in steps])
     return _text(rows, list(CASE_COLUMNS) + [f"marginal_{s}" for s in steps])
