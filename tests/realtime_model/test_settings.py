@@ -247,3 +247,31 @@ def test_the_prefiltered_knobs_are_checked():
                      ("specular.prefilter_levels", 33), ("specular.prefilter_min_size", 0)):
         with pytest.raises(ValueError, match=key.replace(".", r"\.")):
             RealtimeSettings().with_overrides({key: bad})
+
+
+def test_the_modules_defaults_are_the_settings_defaults():
+    """A function called without the settings gets what a run gets: dual_paraboloid once built level 0 at 4^2
+    lookups while dp.supersample said 16."""
+    import inspect
+
+    from realtime_model import (dual_paraboloid as dpm, importance_sampling as ism, inverse_tone_mapping as itm,
+                                prefiltered as pfm, sh_irradiance as shm, split_sum as ssm, tone_mapping as tmm)
+    s = RealtimeSettings()
+
+    def default(f, name):
+        return inspect.signature(f).parameters[name].default
+    pairs = [
+        (dpm.DP_RESOLUTION, s.dp.resolution), (dpm.DP_SUPERSAMPLE, s.dp.supersample),
+        (default(dpm.build_level0, "supersample"), s.dp.supersample), (default(dpm.build, "border"), s.dp.border),
+        (ssm.SPECULAR_SAMPLES, s.specular.samples), (ssm.LUT_SIZE, s.lut.size), (ssm.LUT_SAMPLES, s.lut.samples),
+        (ism.LOD_BIAS, s.specular.lod_bias), (shm.SH_ORDER, s.sh.order),
+        (default(pfm.prefilter, "levels"), s.specular.prefilter_levels),
+        (default(pfm.prefilter, "n_samples"), s.specular.prefilter_samples),
+        (default(pfm.prefilter, "min_side"), s.specular.prefilter_min_size),
+        (default(pfm.prefilter, "lod_mapping"), s.specular.lod_mapping),
+        (default(itm.reconstruct_hdr, "boost"), s.ldr.boost), (default(itm.reconstruct_hdr, "base"), s.ldr.base),
+        (default(itm.reconstruct_hdr, "exponent"), s.ldr.exponent), (default(itm.capture_ldr, "bits"), s.ldr.bits),
+        (default(tmm.display_encode, "operator"), s.display.operator),
+        (default(tmm.display_encode, "white"), s.display.white),
+    ]
+    assert [a for a, _ in pairs] == [b for _, b in pairs]
