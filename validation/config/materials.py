@@ -55,7 +55,7 @@ def load_physical(tab, metallic: float, f, key):
     if not isinstance(tab, dict):
         raise SuiteError(f"{f}: {key} = {shown(tab)}: expected a table such as {{ conductor = \"Cr\" }}")
     unknown_keys(tab, {"ior", "conductor", "eta", "k"}, f, key + ".")
-    ior = float(number(tab.get("ior", 1.5), f, key + ".ior", 1.0, 4.0))
+    ior = float(number(tab.get("ior", PhysicalSpec.ior), f, key + ".ior", 1.0, 4.0))
     if ior <= 1.0:
         raise SuiteError(f"{f}: {key}.ior = {ior:g}: must be in (1, 4] (a coating of index 1 is no coating; "
                          f"Mitsuba refuses it)")

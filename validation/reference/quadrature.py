@@ -26,6 +26,7 @@ import numpy as np
 
 from realtime_model import envmap as _envmap
 from realtime_model._dr import Float64, UInt32, dr, vec3_from_numpy
+from realtime_model.microfacet import ALPHA_MIN, DIELECTRIC_F0  # the material's definition, shared
 
 
 def brdf_numpy(wi: np.ndarray, wo: np.ndarray, base_color, roughness: float, metallic: float,
@@ -33,7 +34,7 @@ def brdf_numpy(wi: np.ndarray, wo: np.ndarray, base_color, roughness: float, met
     """The model's BRDF in float64 numpy; ``wi`` (N, 3), ``wo`` (3,) unit vectors, local frame (+Z normal);
     without its specular lobe when ``specular_lobe`` is False (a Lambertian material)."""
     c = np.asarray(base_color, float)
-    a = max(roughness * roughness, 1e-4)
+    a = max(roughness * roughness, ALPHA_MIN)
     a2 = a * a
     cos_i, cos_o = wi[:, 2], float(wo[2])
     h = wi + wo[None, :]
@@ -46,7 +47,7 @@ def brdf_numpy(wi: np.ndarray, wo: np.ndarray, base_color, roughness: float, met
         tan2 = np.maximum(1 - ct * ct, 0) / (ct * ct)
         return np.where(ct > 0, 2.0 / (1.0 + np.sqrt(1.0 + a2 * tan2)), 0.0)
 
-    F0 = 0.04 * (1 - metallic) + c * metallic
+    F0 = DIELECTRIC_F0 * (1 - metallic) + c * metallic
     F = F0[None, :] + (1 - F0[None, :]) * np.clip(1 - VoH, 0, 1)[:, None] ** 5
     spec = (D * G1(cos_i) * G1(np.full_like(cos_i, cos_o)) / np.maximum(4 * cos_i * cos_o, 1e-12))[:, None] * F
     f = (1 - metallic) * c[None, :] / math.pi + (spec if specular_lobe else 0.0)
@@ -117,7 +118,7 @@ def specular_albedo_quadrature(NoV: float, roughness: float, F0=1.0, g_term: str
 
 def _lobe(NoV: float, roughness: float, g_term: str, n_u: int, n_phi: int):
     """The quadrature grid of :func:`specular_albedo_quadrature`: ``(G v.h/(n.h n.v), (1 - v.h)^5)``."""
-    a = max(roughness ** 2, 1e-4)
+    a = max(roughness ** 2, ALPHA_MIN)
     a2 = a * a
     u = (np.arange(n_u) + 0.5) / n_u
     ph = (np.arange(n_phi) + 0.5) / n_phi * 2 * math.pi
@@ -144,7 +145,7 @@ def _albedo_sums(NoV: float, roughness: float, g_term: str, n_u: int, n_phi: int
 
     The same nodes and formulas as :func:`_lobe` (the numpy statement of them, which a test holds this
     to); n.v and alpha^2 are opaque inputs, so one compiled kernel serves every pair of a suite."""
-    a = max(roughness ** 2, 1e-4)
+    a = max(roughness ** 2, ALPHA_MIN)
     a2 = dr.opaque(Float64, a * a)
     nv = dr.opaque(Float64, float(NoV))
     sv = dr.opaque(Float64, math.sqrt(max(1 - NoV * NoV, 0.0)))
@@ -209,7 +210,7 @@ def exact_first_sum(env: _envmap.Equirect, R, roughness: float, supersample: int
 def exact_first_sums(env: _envmap.Equirect, Rs, roughness: float, supersample: int = 4) -> np.ndarray:
     """:func:`exact_first_sum` at every direction of ``Rs`` ``(M, 3)``, ``(M, 3)``: the map's grid is looked up once."""
     d, w, L = _grid(env, supersample, upper_only=False)
-    a = max(roughness * roughness, 1e-4)
+    a = max(roughness * roughness, ALPHA_MIN)
     a2 = a * a
     out = []
     for R in np.asarray(Rs, float):

@@ -51,3 +51,13 @@ def test_the_causes_of_the_model_error_are_computed_from_the_model():
     assert abs(n["schlick_fresnel"]) < 1e-12  # Schlick is exact at normal incidence
     assert model_error_causes(0.5, [1] * 3, [1] * 3, white, 0.0, 0.0) == {"diffuse_without_fresnel": None,
                                                                          "schlick_fresnel": None}
+
+
+def test_the_physical_counterparts_default_coating_is_the_models_dielectric_f0():
+    """The model's metalness workflow fixes F0 = 0.04 for dielectrics; the physical counterpart's coating
+    defaults to the index 1.5 that gives it ((n - 1) / (n + 1))^2, so the default model error is the
+    material model's, not a mismatched index's."""
+    from realtime_model.microfacet import DIELECTRIC_F0
+    from validation.config.specs import PhysicalSpec
+    from validation.reference.fresnel import ior_to_F0
+    assert ior_to_F0(PhysicalSpec().ior) == pytest.approx(DIELECTRIC_F0, rel=1e-12)
