@@ -5,6 +5,8 @@ from collections import defaultdict
 
 import numpy as np
 
+from .scoring import Z_RESOLVED
+
 
 def accuracy(rel) -> dict:
     """Mean, 95th percentile and maximum of the absolute relative errors ``rel`` (None entries left out)."""
@@ -15,12 +17,12 @@ def accuracy(rel) -> dict:
 
 def summary_line(data: dict, seconds: float, status: int) -> str:
     """The one line a CI log greps at the end of a run: cases (and images), median and p95 |relative error|,
-    how many errors the GT resolves (|z| > 3), the wall time and the exit status."""
+    how many errors the GT resolves (|z| > Z_RESOLVED), the wall time and the exit status."""
     cases = data["cases"]
     rel = np.abs([rel_error(c) for c in cases])
     rel = rel[np.isfinite(rel)]
     z = [c["error"]["z"] for c in cases]
-    resolved = sum(1 for v in z if v is not None and abs(v) > 3.0)
+    resolved = sum(1 for v in z if v is not None and abs(v) > Z_RESOLVED)
     m, s = divmod(int(round(seconds)), 60)
     parts = [f"{len(cases)} cases" + (f" and {len(data['images'])} images" if data.get("images") else "")]
     if len(rel):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.gt_check import exact_check, gt_check_summary
+from ..analysis.multiple_tests import two_sided_p
 from ..analysis.noise import max_abs_z_of_noise
 from ..analysis.scoring import Z_RESOLVED
 from .page import esc
@@ -26,9 +27,13 @@ def confirm_text(ex) -> str:
                      + (f"{ch['confirm_z']:+.2f}" if ch["confirm_z"] is not None else "n/a")
                      + (" <b>(GT-suspect)</b>" if c.get("gt_suspect") else "")
                      for c, ch in ex if abs(ch["z"]) > Z_RESOLVED)
-    return (f" Noise alone puts {0.0027 * len(zs):.1f} of {len(zs)} cases beyond |z| = 3 on average, and the "
-            f"largest |z| below {max_abs_z_of_noise(len(zs)):.2f} with 95 % probability. Cases beyond 3, "
-            f"checked again with new GT and Monte Carlo seeds and 4× the GT samples (a bias would persist): {rows}.")
+    factors = {round(c["exact"]["confirm"]["spp"] / c["gt"]["spp"]) for c, ch in ex
+               if ch["confirm_z"] is not None and c.get("exact", {}).get("confirm", {}).get("spp") and c["gt"].get("spp")}
+    more = f"{factors.pop()}× the GT samples" if len(factors) == 1 else "more GT samples"
+    z3 = f"{Z_RESOLVED:g}"
+    return (f" Noise alone puts {two_sided_p(Z_RESOLVED) * len(zs):.1f} of {len(zs)} cases beyond |z| = {z3} on "
+            f"average, and the largest |z| below {max_abs_z_of_noise(len(zs)):.2f} with 95 % probability. Cases "
+            f"beyond {z3}, checked again with new GT and Monte Carlo seeds and {more} (a bias would persist): {rows}.")
 
 
 def exact_z_text(cases) -> str:
@@ -40,7 +45,7 @@ def exact_z_text(cases) -> str:
     n3 = sum(abs(z) > Z_RESOLVED for z in zs)
     return (f"The exact reference against GT: mean z {np.mean(zs):+.2f}, spread (standard deviation) "
             f"{np.std(zs, ddof=1) if len(zs) > 1 else 0.0:.2f}, max |z| = {max(np.abs(zs)):.2f} over {len(zs)} "
-            f"cases, {n3} with |z| &gt; 3 (z = difference / combined standard error).{confirm_text(ex)}")
+            f"cases, {n3} with |z| &gt; {Z_RESOLVED:g} (z = difference / combined standard error).{confirm_text(ex)}")
 
 
 def suspect_banner(data) -> str | None:
