@@ -41,7 +41,7 @@ import numpy as np
 
 from . import envmap as _envmap
 from ._dr import Array3f, Float, UInt32, dr, from_numpy
-from .settings import DPSettings
+from .settings import MIP_FILTERS, DPSettings
 
 #: Resolution of each paraboloid (texels per side) of the finest level: the ``dp.resolution`` default.
 DP_RESOLUTION = DPSettings.resolution
@@ -162,8 +162,8 @@ def build(env: _envmap.Equirect, resolution: int = DP_RESOLUTION, levels: int | 
     mean of its 2x2 children) or ``box`` (their plain mean, as a GPU's
     automatic mip generation does).
     """
-    if mip_filter not in ("solid_angle", "box"):
-        raise ValueError(f"mip_filter must be 'solid_angle' or 'box', got {mip_filter!r}")
+    if mip_filter not in MIP_FILTERS:
+        raise ValueError(f"mip_filter must be one of {', '.join(MIP_FILTERS)}, got {mip_filter!r}")
     if resolution < 1 or resolution & (resolution - 1):
         raise ValueError(f"dual-paraboloid resolution must be a power of two, got {resolution}")
     max_levels = int(np.log2(resolution)) + 1

@@ -32,6 +32,10 @@ class PointLight:
     intensity: tuple
 
 
+#: Mitsuba's spot beam width when none is given, as a fraction of the cutoff angle (``spot``: 0.75).
+BEAM_FRACTION = 0.75
+
+
 @dataclass(frozen=True)
 class SpotLight:
     """Spot light at ``position`` aimed at ``target``; angles in degrees (Mitsuba's defaults)."""
@@ -40,7 +44,12 @@ class SpotLight:
     target: tuple
     intensity: tuple
     cutoff_angle: float = 20.0
-    beam_width: float | None = None  # None: 0.75 * cutoff_angle, as Mitsuba
+    beam_width: float | None = None  # None: BEAM_FRACTION * cutoff_angle, as Mitsuba
+
+    @property
+    def beam(self) -> float:
+        """The beam width in effect: ``beam_width``, or Mitsuba's default :data:`BEAM_FRACTION` of the cutoff."""
+        return BEAM_FRACTION * self.cutoff_angle if self.beam_width is None else self.beam_width
 
 
 def spot_falloff(cos_theta, cutoff_deg: float, beam_deg: float):
@@ -75,8 +84,7 @@ def radiance_from_light(light, p, wo, base_color, roughness, metallic, n=None, s
     I = _vec(light.intensity)
     if isinstance(light, SpotLight):
         axis = dr.normalize(_vec(light.target) - pl)
-        beam = 0.75 * light.cutoff_angle if light.beam_width is None else light.beam_width
-        I = I * spot_falloff(dr.dot(-l, axis), light.cutoff_angle, beam)
+        I = I * spot_falloff(dr.dot(-l, axis), light.cutoff_angle, light.beam)
     if n is None:
         f = brdf(l, wo, base_color, roughness, metallic, specular_lobe)
         return f * I * (dr.maximum(l.z, 0.0) / r2)

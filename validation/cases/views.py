@@ -34,7 +34,7 @@ def light_json(light) -> dict:
     out = {"type": "spot" if isinstance(light, SpotLight) else "point",
            "position": [float(x) for x in light.position], "intensity": [float(x) for x in light.intensity]}
     if isinstance(light, SpotLight):
-        beam = 0.75 * light.cutoff_angle if light.beam_width is None else light.beam_width
+        beam = light.beam
         out.update(target=[float(x) for x in light.target], cutoff_angle=float(light.cutoff_angle),
                    beam_width=float(beam))
     return out

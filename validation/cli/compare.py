@@ -16,6 +16,7 @@ import math
 import sys
 from pathlib import Path
 
+from ..analysis.gate import ALPHA, TOLERANCE_PP
 from ..config.bounds import MAX_TOLERANCE_PP
 from ..io.errors import InputError
 from .common import bounded
@@ -41,10 +42,10 @@ def add_parser(sub) -> None:
 def add_gate_args(sp) -> None:
     """The options ``compare`` shares with ``run --baseline``."""
     sp.add_argument("--alpha", type=bounded(0.0, 1.0, lo_open=True, hi_open=True), default=None,
-                    help="false-alarm rate of the whole suite (default: the suite's [gate] alpha, or 0.01)")
+                    help=f"false-alarm rate of the whole suite (default: the suite's [gate] alpha, or {ALPHA:g})")
     sp.add_argument("--tolerance", type=bounded(0.0, MAX_TOLERANCE_PP), default=None, metavar="PP",
                     help="practical tolerance in percentage points of |relative error| (default: the suite's "
-                         "[gate] tolerance_pp, or 0.005)")
+                         f"[gate] tolerance_pp, or {TOLERANCE_PP:g})")
     sp.add_argument("--json", metavar="FILE", help="also write the diff as JSON")
     sp.add_argument("--junit", metavar="FILE", help="also write the diff as JUnit XML")
 

@@ -42,7 +42,8 @@ def load_lights(items, f) -> dict:
 
 def _spot(t: dict, pos: tuple, I: tuple, f, k) -> SpotLight:
     """The spot-only keys of one light (``k`` its prefix); Mitsuba's defaults where absent."""
-    cutoff = float(number(t.get("cutoff_angle", 20.0), f, k + "cutoff_angle", B.MIN_CUTOFF_DEG, 90.0, hi_open=True))
+    cutoff = float(number(t.get("cutoff_angle", SpotLight.cutoff_angle), f, k + "cutoff_angle", B.MIN_CUTOFF_DEG, 90.0,
+                          hi_open=True))
     beam = t.get("beam_width")
     beam = None if beam is None else float(number(beam, f, k + "beam_width", 0.0, round(cutoff - B.MIN_RAMP_DEG, 9)))
     target = vec3(t["target"], f, k + "target", -B.MAX_COORD_M, B.MAX_COORD_M)

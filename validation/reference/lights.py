@@ -57,8 +57,7 @@ def light_radiance_float64(light, p, wo, base_color, roughness: float, metallic:
     if _is_spot(light):
         axis = np.asarray(light.target, float) - np.asarray(light.position, float)
         axis /= np.linalg.norm(axis)
-        beam = 0.75 * light.cutoff_angle if light.beam_width is None else light.beam_width
-        I = I * spot_falloff_float64(-l @ axis, light.cutoff_angle, beam)[:, None]
+        I = I * spot_falloff_float64(-l @ axis, light.cutoff_angle, light.beam)[:, None]
     f = brdf_numpy(l, wo, base_color, roughness, metallic, specular_lobe)
     return f * I * (np.maximum(l[:, 2], 0.0) / r2)[:, None]
 
