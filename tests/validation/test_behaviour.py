@@ -62,7 +62,9 @@ chose its cell by an alias table instead of a float32 cdf searched with a float3
 up to 6 % off the pmf its estimator divides by (:func:`validation.reference.monte_carlo.alias_table`): new random
 numbers, so the 54 exact specular values moved within their noise (by 0.84 of their combined standard error, rms;
 at most 1.68), and with them what is derived from the exact reference (the ladder's steps, their marginal errors,
-the z-scores and the GT check's statistics); the GT, the real-time values and the images not at all.
+the z-scores and the GT check's statistics); the GT, the real-time values and the images not at all. Written
+again when the env map's thumbnail was shown at the map's display exposure (the solid-angle-weighted key the
+cases use) instead of a plain mean of its own: the thumbnail's PNG only (its mean code value 110.8 -> 111.0).
 """
 import hashlib
 import json
