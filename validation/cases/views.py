@@ -14,8 +14,6 @@ from realtime_model.lights import SpotLight
 
 #: Distance of a named view's eye from the table centre (metres).
 EYE_DISTANCE = 0.7
-#: The display of the seed's table (metres).
-TABLE_SIZE = (1.2, 0.7)
 
 
 @dataclass(frozen=True)

@@ -55,8 +55,8 @@ def _procedural(d: dict, name: str, cond, f, k) -> DecorSpec:
     proc = string(d["procedural"], f, k + "procedural")
     if proc not in PROCEDURAL_DECORS:
         raise SuiteError(f"{f}: {k}procedural = {shown(proc)}: allowed: {', '.join(PROCEDURAL_DECORS)}")
-    res = int(number(d.get("resolution", 256), f, k + "resolution", 8, 4096, integer=True))
-    seed = int(number(d.get("seed", 1), f, k + "seed", 0, B.MAX_SEED, integer=True))
+    res = int(number(d.get("resolution", DecorSpec.resolution), f, k + "resolution", 8, 4096, integer=True))
+    seed = int(number(d.get("seed", DecorSpec.seed), f, k + "seed", 0, B.MAX_SEED, integer=True))
     return DecorSpec(name, proc, res, seed, conductor=cond)
 
 
@@ -66,10 +66,10 @@ def _folder(d: dict, name: str, uniform: tuple, cond, f, k) -> DecorSpec:
     folder = beside(string(d["maps"], f, k + "maps"), f)
     if not os.path.lexists(folder):
         raise SuiteError(f"{f}: {k}maps = {shown(d['maps'])}: no such folder ({folder})")
-    rep = pair_m(d.get("repeat_m", [0.3, 0.3]), f, k + "repeat_m", "[u, v]", *B.REPEAT_RANGE_M)
+    rep = pair_m(d.get("repeat_m", list(DecorSpec.repeat_m)), f, k + "repeat_m", "[u, v]", *B.REPEAT_RANGE_M)
     hs = d.get("height_scale_m")
     hs = None if hs is None else float(number(hs, f, k + "height_scale_m", 0.0, B.MAX_HEIGHT_SCALE_M))
-    spec = DecorSpec(name, None, 256, 1, folder, rep, hs, uniform, cond)
+    spec = DecorSpec(name, None, DecorSpec.resolution, DecorSpec.seed, folder, rep, hs, uniform, cond)
     try:  # read the maps now: sizes, channels, missing values
         load_maps(spec.maps, spec.name, spec.repeat_m, dict(spec.uniform), spec.height_scale_m)
     except (ValueError, InputError) as exc:
@@ -130,12 +130,13 @@ def load_images(tab, decors: dict, envs: list, f, views: dict | None = None):
     specs = tuple(decors[d] if d in decors else DecorSpec(d, d) for d in ds)
     ev = names("envmaps", [e.name for e in envs], "[[envmaps]] names")
     vw = names("views", list(VIEW_NAMES) + list(views), "views (presets or [[views]] names)")
-    width = int(number(tab.get("width", 96), f, "images.width", 8, B.MAX_FILM_SIDE, integer=True))
-    spp = int(number(tab.get("spp", 256), f, "images.spp", 2, B.MAX_SPP, integer=True))
-    ts = pair_m(tab.get("table_size_m", [1.2, 0.7]), f, "images.table_size_m", "[width, depth]", *B.TABLE_RANGE_M)
+    width = int(number(tab.get("width", ImagesSpec.width), f, "images.width", 8, B.MAX_FILM_SIDE, integer=True))
+    spp = int(number(tab.get("spp", ImagesSpec.spp), f, "images.spp", 2, B.MAX_SPP, integer=True))
+    ts = pair_m(tab.get("table_size_m", list(ImagesSpec.table_size_m)), f, "images.table_size_m", "[width, depth]",
+                *B.TABLE_RANGE_M)
     if width * ts[1] / ts[0] > B.MAX_FILM_SIDE:  # the film's height follows the table's aspect
         raise SuiteError(f"{f}: images.table_size_m = {list(ts)}: with width = {width} the film would be "
                          f"{round(width * ts[1] / ts[0])} pixels high; at most {B.MAX_FILM_SIDE}")
-    target = float(number(tab.get("noise_target", 0.05), f, "images.noise_target", 1e-4, 1.0))
+    target = float(number(tab.get("noise_target", ImagesSpec.noise_target), f, "images.noise_target", 1e-4, 1.0))
     return ImagesSpec(specs, tuple(e for e in envs if e.name in ev), vw, width, spp, ts, target,
                       tuple(views[v] for v in vw if v in views))

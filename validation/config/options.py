@@ -6,7 +6,7 @@ from realtime_model.pipeline import RealtimeSettings
 from ..io.errors import InputError
 from .bounds import MAX_SEED, MAX_SPP, MAX_THETA_DEG, MAX_TURN_DEG
 from .checks import boolean, check_name, number, required, shown, unknown_keys
-from .specs import SuiteError
+from .specs import GT_PIXELS, Suite, SuiteError
 from .vary import parse_vary
 
 
@@ -21,13 +21,13 @@ def load_top_level(data: dict, f) -> dict:
     required(data, ("name", "spp", "envmaps", "materials", "sweep"), f, "")
     name = check_name(data["name"], f, "name")
     spp = number(data["spp"], f, "spp", lo=2, hi=MAX_SPP, integer=True)
-    gt_pixels = number(data.get("gt_pixels", 32), f, "gt_pixels", lo=4, hi=1024, integer=True)
-    gt_seed = number(data.get("gt_seed", 0), f, "gt_seed", lo=0, hi=MAX_SEED, integer=True)
-    ladder = boolean(data.get("ladder", True), f, "ladder")
-    cross_check = boolean(data.get("cross_check", True), f, "cross_check")
-    stability = boolean(data.get("stability", False), f, "stability")
-    physical = boolean(data.get("physical", True), f, "physical")
-    techniques = boolean(data.get("techniques", False), f, "techniques")
+    gt_pixels = number(data.get("gt_pixels", GT_PIXELS), f, "gt_pixels", lo=4, hi=1024, integer=True)
+    gt_seed = number(data.get("gt_seed", Suite.gt_seed), f, "gt_seed", lo=0, hi=MAX_SEED, integer=True)
+    ladder = boolean(data.get("ladder", Suite.ladder), f, "ladder")
+    cross_check = boolean(data.get("cross_check", Suite.cross_check), f, "cross_check")
+    stability = boolean(data.get("stability", Suite.stability), f, "stability")
+    physical = boolean(data.get("physical", Suite.physical), f, "physical")
+    techniques = boolean(data.get("techniques", Suite.techniques), f, "techniques")
     pareto = data.get("pareto", [])
     if not isinstance(pareto, list) or not all(isinstance(x, str) for x in pareto):
         raise SuiteError(f"{f}: pareto = {shown(pareto)}: expected a list of \"KEY=V1,V2,...\" strings")

@@ -106,6 +106,10 @@ class ImagesSpec:
     custom_views: tuple = ()  # the ViewSpecs of the suite's [[views]] among ``views``
 
 
+#: Film side of a GT render, in pixels, where a suite gives no ``gt_pixels``: P = GT_PIXELS**2 independent estimates.
+GT_PIXELS = 32
+
+
 @dataclass(frozen=True)
 class Suite:
     name: str

@@ -53,8 +53,8 @@ from . import passes
 from .plugins import load, load_scene
 from .variant import mi
 
-#: Film side of a GT render, in pixels: P = GT_PIXELS**2 independent estimates.
-GT_PIXELS = 32
+#: Film side of a GT render, in pixels (where a suite gives none): P = GT_PIXELS**2 independent estimates.
+from ..config.specs import GT_PIXELS  # noqa: E402  (one definition, with the suite's other defaults)
 #: Half-side of the GT's square footprint on the table, in metres (the plane is 20 x 20 m): 1 um, so that a
 #: light 0.2 m away changes the radiance of a matte finish across it by ~3e-5 of its value (max - min), and
 #: the footprint's mean differs from the centre value by ~1e-11 (module docstring).
