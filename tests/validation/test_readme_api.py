@@ -24,15 +24,15 @@ def test_the_readme_python_api_example_runs(monkeypatch):
 
 def test_the_suites_say_the_times_the_readme_says():
     """quick.toml said seven minutes where the README said four: the shipped suites' own comments state the
-    README's figures (a bound: "under six minutes" the first time; about three on the Xeon of
-    docs/performance.md)."""
+    README's figures (a bound: "under eight minutes" the first time, set-up included; about seven on the
+    AMD EPYC (Zen 2) of docs/performance.md, four on its Xeon)."""
     readme = " ".join((ROOT / "README.md").read_text().split())
     quick = " ".join(ln.lstrip("# ") for ln in (ROOT / "scenes/suites/quick.toml").read_text().splitlines()
                      if ln.startswith("#"))
     nightly = " ".join(ln.lstrip("# ") for ln in (ROOT / "scenes/suites/nightly.toml").read_text().splitlines()
                        if ln.startswith("#"))
-    assert "under six minutes on 2 cores the first time" in readme
-    assert "Under six minutes on 2 cores" in quick and "under two minutes after that" in quick
+    assert "under eight minutes on 2 cores the first time, set-up included" in readme
+    assert "Under eight minutes on 2 cores the first time, set-up included" in quick and "under two minutes after that" in quick
     assert "80 min on 2 cores when its GT has to be rendered" in readme
     assert "About 80 minutes on 2 cores when its GT has to be rendered" in nightly
 
